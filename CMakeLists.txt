@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.25)
+project(roft VERSION 0.1.0 DESCRIPTION "Robust visual-inertial odometry with a CPU RAFT front end" LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ROFT_BUILD_TESTS "Build the doctest suite" ${PROJECT_IS_TOP_LEVEL})
+option(ROFT_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
+option(ROFT_BUILD_BENCHMARKS "Build the Google Benchmark targets" ${PROJECT_IS_TOP_LEVEL})
+option(ROFT_NATIVE "Compile roft's own tests, examples and benchmarks with -march=native" ON)
+set(ROFT_TORCH_TESTS "AUTO" CACHE STRING "Tests that run Debian's PyTorch (/usr/bin/python3): ON, OFF or AUTO")
+set(ROFT_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "The project's shared/ data folder (checkpoints)")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(nlohmann_json 3 REQUIRED)
+
+# --- the library: header-only -------------------------------------------------------------------
+add_library(roft INTERFACE)
+add_library(roft::roft ALIAS roft)
+target_include_directories(roft INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(roft INTERFACE cxx_std_20)
+target_link_libraries(roft INTERFACE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json
+                      opencv_core opencv_imgproc opencv_imgcodecs)
+
+# Flags for roft's own binaries (users choose their own). GCC 12 reports false
+# -Wmaybe-uninitialized warnings inside its AVX-512 intrinsics when inlining Eigen 3.4 kernels,
+# and false -Wrestrict warnings on std::string concatenation (GCC bug 105329).
+add_library(roft_build_flags INTERFACE)
+target_compile_options(roft_build_flags INTERFACE -Wall -Wextra -Wno-maybe-uninitialized -Wno-restrict $<$<BOOL:${ROFT_NATIVE}>:-march=native>)
+
+install(TARGETS roft EXPORT roftTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES weights/raft-small.safetensors weights/README.md weights/LICENSE-RAFT.txt
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/roft/weights)
+install(EXPORT roftTargets NAMESPACE roft:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/roft)
+configure_package_config_file(cmake/roftConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/roftConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/roft)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/roftConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/roftConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/roftConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/roft)
+
+# Where roft's programs find the bundled weights: the source tree, then the install prefix.
+set(ROFT_DEFAULT_WEIGHTS "${CMAKE_CURRENT_SOURCE_DIR}/weights/raft-small.safetensors")
+
+if(ROFT_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(ROFT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ROFT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
