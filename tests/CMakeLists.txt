@@ -30,7 +30,9 @@ function(roft_test name)
     ROFT_GENERATED_DIR="${ROFT_GENERATED_DIR}")
 endfunction()
 
-roft_test(test_raft raft/test_raft_small.cpp raft/test_raft_large.cpp)
+roft_test(test_raft raft/test_raft_small.cpp raft/test_raft_large.cpp raft/test_weights.cpp)
+roft_test(test_io io/test_safetensors.cpp io/test_flo.cpp)
+add_test(NAME io COMMAND test_io)
 add_test(NAME raft.small COMMAND test_raft --test-suite=raft_small)
 
 if(_torch)
@@ -39,4 +41,22 @@ if(_torch)
   set_tests_properties(weights_tools.make_large_reference PROPERTIES FIXTURES_SETUP raft_large_reference)
   add_test(NAME raft.large COMMAND test_raft --test-suite=raft_large)
   set_tests_properties(raft.large PROPERTIES FIXTURES_REQUIRED raft_large_reference)
+endif()
+
+# From the checkpoint to the flow, afresh: convert ../shared's RAFT-small, regenerate the PyTorch
+# references with it, and run the RAFT-small suite on both (the committed files must not be needed).
+if(_torch)
+  if(NOT EXISTS ${ROFT_SHARED_DIR}/weights/raft-small.pth)
+    message(FATAL_ERROR "roft: ROFT_TORCH_TESTS needs the checkpoints in ROFT_SHARED_DIR (${ROFT_SHARED_DIR}/weights); "
+                        "set -DROFT_SHARED_DIR=... or -DROFT_TORCH_TESTS=OFF")
+  endif()
+  add_test(NAME weights_tools.converter COMMAND ${ROFT_PYTHON} ${PROJECT_SOURCE_DIR}/weights_tools/test_weights_tools.py)
+  set_tests_properties(weights_tools.converter PROPERTIES ENVIRONMENT "ROFT_SHARED_DIR=${ROFT_SHARED_DIR}")
+  set(_small ${ROFT_GENERATED_DIR}/small)
+  add_test(NAME weights_tools.make_small_reference
+           COMMAND sh -c "mkdir -p '${_small}' && '${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/weights_tools/convert_checkpoint.py' '${ROFT_SHARED_DIR}/weights/raft-small.pth' '${_small}/raft-small.safetensors' && '${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/weights_tools/make_reference.py' small --weights '${_small}/raft-small.safetensors' --data '${CMAKE_CURRENT_SOURCE_DIR}/data' --out '${_small}'")
+  set_tests_properties(weights_tools.make_small_reference PROPERTIES FIXTURES_SETUP raft_small_reference)
+  add_test(NAME raft.small.regenerated COMMAND test_raft --test-suite=raft_small)
+  set_tests_properties(raft.small.regenerated PROPERTIES FIXTURES_REQUIRED raft_small_reference
+    ENVIRONMENT "ROFT_SMALL_WEIGHTS=${_small}/raft-small.safetensors;ROFT_SMALL_REF_DIR=${_small}")
 endif()

@@ -52,8 +52,8 @@ def main():
     a = ap.parse_args()
     try:
         convert(a.input, a.output)
-    except (roft_weights.ConversionError, OSError, RuntimeError) as e:
-        print("convert_checkpoint: %s" % e, file=sys.stderr)
+    except Exception as e:  # torch.load raises many types (pickle, zip, OS); report them all
+        print("convert_checkpoint: %s: %s" % (a.input, e), file=sys.stderr)
         sys.exit(1)
 
 

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -32,6 +33,15 @@ inline Tensor mat_to_tensor(const cv::Mat& m) {
       for (int c = 0; c < C; ++c) t(C == 3 ? 2 - c : 0, y, x) = row[x * C + c];  // BGR -> RGB
   }
   return t;
+}
+
+/// A 3-channel copy of a 1-channel image (a 3-channel one is returned unchanged).
+inline Tensor to_rgb(const Tensor& t) {
+  if (t.channels() == 3) return t;
+  require(t.channels() == 1, "to_rgb: image " + t.shape_string() + ", expected 1 or 3 channels");
+  Tensor rgb(3, t.height(), t.width());
+  for (int c = 0; c < 3; ++c) std::copy_n(t.data(), t.plane(), rgb.channel(c));
+  return rgb;
 }
 
 /// Reads an image file as 8-bit grayscale (`gray`) or colour (RGB); throws roft::Error naming the
