@@ -38,11 +38,13 @@ target_compile_options(roft_build_flags INTERFACE -Wall -Wextra -Wno-maybe-unini
 
 install(TARGETS roft EXPORT roftTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(ROFT_INSTALL_WEIGHTSDIR ${CMAKE_INSTALL_DATADIR}/roft/weights)
 install(FILES weights/raft-small.safetensors weights/README.md weights/LICENSE-RAFT.txt
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/roft/weights)
+        DESTINATION ${ROFT_INSTALL_WEIGHTSDIR})
 install(EXPORT roftTargets NAMESPACE roft:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/roft)
 configure_package_config_file(cmake/roftConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/roftConfig.cmake
-                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/roft)
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/roft
+                              PATH_VARS ROFT_INSTALL_WEIGHTSDIR)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/roftConfigVersion.cmake
                                  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/roftConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/roftConfigVersion.cmake

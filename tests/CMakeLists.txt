@@ -30,7 +30,10 @@ function(roft_test name)
     ROFT_GENERATED_DIR="${ROFT_GENERATED_DIR}")
 endfunction()
 
-roft_test(test_raft raft/test_raft_small.cpp raft/test_raft_large.cpp raft/test_weights.cpp)
+roft_test(test_core core/test_tensor.cpp)
+add_test(NAME core COMMAND test_core)
+roft_test(test_raft raft/test_raft_small.cpp raft/test_raft_large.cpp raft/test_weights.cpp raft/test_layers.cpp)
+add_test(NAME raft.layers COMMAND test_raft --test-suite=raft_layers)
 roft_test(test_io io/test_safetensors.cpp io/test_flo.cpp)
 add_test(NAME io COMMAND test_io)
 add_test(NAME raft.small COMMAND test_raft --test-suite=raft_small)
@@ -60,3 +63,8 @@ if(_torch)
   set_tests_properties(raft.small.regenerated PROPERTIES FIXTURES_REQUIRED raft_small_reference
     ENVIRONMENT "ROFT_SMALL_WEIGHTS=${_small}/raft-small.safetensors;ROFT_SMALL_REF_DIR=${_small}")
 endif()
+
+# The installed package works for a user's project (find_package(roft CONFIG REQUIRED)).
+add_test(NAME install.consumer
+         COMMAND ${CMAKE_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_install.cmake)
