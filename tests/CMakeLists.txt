@@ -68,3 +68,23 @@ endif()
 add_test(NAME install.consumer
          COMMAND ${CMAKE_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_install.cmake)
+
+# The roft_flow program: a real run, --help, and its errors (exit status and message).
+if(TARGET roft_flow)
+  set(_urban ${CMAKE_CURRENT_SOURCE_DIR}/data/flow/middlebury_urban)
+  set(_euroc ${CMAKE_CURRENT_SOURCE_DIR}/data/flow/euroc_v2_pair)
+  add_test(NAME examples.roft_flow.run
+           COMMAND sh -c "$<TARGET_FILE:roft_flow> '${_euroc}/LK1.png' '${_euroc}/LK2.png' --iters 4 --out '${CMAKE_CURRENT_BINARY_DIR}/roft_flow.png' --flo '${CMAKE_CURRENT_BINARY_DIR}/roft_flow.flo' && test -s '${CMAKE_CURRENT_BINARY_DIR}/roft_flow.png' && test $(stat -c %s '${CMAKE_CURRENT_BINARY_DIR}/roft_flow.flo') -eq $((12 + 752 * 480 * 8))")
+  add_test(NAME examples.roft_flow.help COMMAND roft_flow --help)
+  set_tests_properties(examples.roft_flow.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_flow IMG1 IMG2")
+  add_test(NAME examples.roft_flow.missing_image COMMAND sh -c "$<TARGET_FILE:roft_flow> /nonexistent/a.png '${_urban}/frame11.png'; echo rc=$?")
+  set_tests_properties(examples.roft_flow.missing_image PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/a.png: no such image file.*rc=1")
+  add_test(NAME examples.roft_flow.unreadable_image COMMAND sh -c "$<TARGET_FILE:roft_flow> '${CMAKE_CURRENT_SOURCE_DIR}/main.cpp' '${_urban}/frame11.png'; echo rc=$?")
+  set_tests_properties(examples.roft_flow.unreadable_image PROPERTIES PASS_REGULAR_EXPRESSION "main.cpp: cannot decode image.*rc=1")
+  add_test(NAME examples.roft_flow.size_mismatch COMMAND sh -c "$<TARGET_FILE:roft_flow> '${_euroc}/LK1.png' '${_urban}/frame11.png'; echo rc=$?")
+  set_tests_properties(examples.roft_flow.size_mismatch PROPERTIES PASS_REGULAR_EXPRESSION "is 752x480 but .*frame11.png is 640x480.*rc=1")
+  add_test(NAME examples.roft_flow.bad_weights COMMAND sh -c "$<TARGET_FILE:roft_flow> '${_euroc}/LK1.png' '${_euroc}/LK2.png' --weights '${_urban}/flow10.flo'; echo rc=$?")
+  set_tests_properties(examples.roft_flow.bad_weights PROPERTIES PASS_REGULAR_EXPRESSION "flow10.flo: header length .* runs past the end.*rc=1")
+  add_test(NAME examples.roft_flow.bad_usage COMMAND sh -c "$<TARGET_FILE:roft_flow> a.png --iters x; echo rc=$?")
+  set_tests_properties(examples.roft_flow.bad_usage PROPERTIES PASS_REGULAR_EXPRESSION "--iters expects an integer >= 1, got 'x'.*rc=2")
+endif()

@@ -1,0 +1,88 @@
+// Google Benchmark: the CPU RAFT end to end and per stage, on the real EuRoC pair (752x480).
+//
+//   build/bench/bench_raft [--benchmark_filter=...]      (threads: OMP_NUM_THREADS, default all)
+//
+// Counters: GFLOP/s is reported for the GEMM-bound stages from their exact multiply-add count
+// (2 FLOP per MAC); compare with the machine's FMA ceiling (about 395 GFLOP/s on 2 AVX-512 cores).
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include "roft/io/image.hpp"
+#include "roft/raft.hpp"
+
+using namespace roft;
+
+namespace {
+struct Pair {
+  Tensor a, b;
+};
+const Pair& euroc() {
+  static const Pair p{io::read_image(ROFT_DATA_DIR "/flow/euroc_v2_pair/LK1.png", true),
+                      io::read_image(ROFT_DATA_DIR "/flow/euroc_v2_pair/LK2.png", true)};
+  return p;
+}
+raft::RaftSmall& small() {
+  static raft::RaftSmall m(ROFT_WEIGHTS_DIR "/raft-small.safetensors");
+  return m;
+}
+
+void RaftSmallEuRoC(benchmark::State& state) {
+  const int iters = static_cast<int>(state.range(0));
+  auto& m = small();
+  const Pair& p = euroc();
+  m.compute(p.a, p.b, iters);  // size the buffers once
+  for (auto _ : state) {
+    auto r = m.compute(p.a, p.b, iters);
+    benchmark::DoNotOptimize(r.flow.data());
+  }
+  state.counters["threads"] = omp_get_max_threads();
+  state.SetLabel("480x752, " + std::to_string(iters) + " iterations");
+}
+BENCHMARK(RaftSmallEuRoC)->Arg(12)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
+
+void RaftSmallFeatureEncoder(benchmark::State& state) {
+  auto& m = small();
+  Tensor img, f;
+  raft::RaftSmall::normalize(euroc().a, img);
+  for (auto _ : state) m.encode_features(img, f);
+}
+BENCHMARK(RaftSmallFeatureEncoder)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void RaftSmallCorrBuild(benchmark::State& state) {
+  auto& m = small();
+  Tensor img, f1, f2;
+  raft::RaftSmall::normalize(euroc().a, img);
+  m.encode_features(img, f1);
+  raft::RaftSmall::normalize(euroc().b, img);
+  m.encode_features(img, f2);
+  for (auto _ : state) m.corr().build(f1, f2);
+  const double n = static_cast<double>(f1.plane());
+  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * n * n * f1.channels() * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["MB"] = static_cast<double>(m.corr().bytes()) / 1e6;
+}
+BENCHMARK(RaftSmallCorrBuild)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void RaftSmallCorrLookup(benchmark::State& state) {
+  auto& m = small();
+  Tensor coords, out;
+  raft::RaftSmall::coords_grid(60, 94, coords);
+  for (std::size_t i = 0; i < coords.size(); ++i) coords.data()[i] += 0.37f;
+  for (auto _ : state) m.corr().lookup(coords, out);
+  state.counters["lookups/s"] = benchmark::Counter(60.0 * 94, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(RaftSmallCorrLookup)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+void RaftSmallUpdateStep(benchmark::State& state) {
+  auto& m = small();
+  Tensor net(96, 60, 94), inp(64, 60, 94), corr(196, 60, 94), flow(2, 60, 94), delta;
+  for (auto _ : state) m.update_block().step(net, inp, corr, flow, delta, nullptr);
+  // MACs per pixel: convc1 196*96, convf1 2*64*49, convf2 64*32*9, conv 128*80*9, GRU 3*242*96*9,
+  // flow head 96*128*9 + 128*2*9.
+  const double macs = 196.0 * 96 + 2.0 * 64 * 49 + 64.0 * 32 * 9 + 128.0 * 80 * 9 + 3.0 * 242 * 96 * 9 +
+                      96.0 * 128 * 9 + 128.0 * 2 * 9;
+  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * macs * 60 * 94 * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(RaftSmallUpdateStep)->Unit(benchmark::kMillisecond)->UseRealTime();
+}  // namespace
+
+BENCHMARK_MAIN();
