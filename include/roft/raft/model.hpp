@@ -78,16 +78,14 @@ class Raft {
             "Raft: images have " + std::to_string(image1.channels()) + " channels, expected 1 or 3");
     require(iters >= 1, "Raft: iterations must be >= 1, got " + std::to_string(iters));
     const InputPadder padder(image1.height(), image1.width(), pad_mode);
-    padder.pad(image1, padded_);
-    normalize(padded_, image_);
-    encode_features(image_, fmap1_);
     padder.pad(image2, padded_);
     normalize(padded_, image_);
     encode_features(image_, fmap2_);
-    corr_.build(fmap1_, fmap2_);
     padder.pad(image1, padded_);
     normalize(padded_, image_);
+    encode_features(image_, fmap1_);
     encode_context(image_, net_, inp_);
+    corr_.build(fmap1_, fmap2_);
 
     const int h = fmap1_.height(), w = fmap1_.width();
     coords_grid(h, w, coords0_);
