@@ -10,7 +10,7 @@
 //     z = sigmoid(convz(hx)), r = sigmoid(convr(hx)), q = tanh(convq([r*h, x])), h = (1-z) h + z q
 //   delta = conv2(relu(conv1(h)))                           (flow head, [2, H, W], 1/8-res pixels)
 //   mask = 0.25 * mask.2(relu(mask.0(h)))                   (RAFT-large only, [576, H, W])
-// z and r share one GEMM (their weights are stacked), and q reuses the im2col rows of x.
+// z and r share one convolution (their weights are stacked).
 #pragma once
 
 #include <cstring>
@@ -142,21 +142,12 @@ class UpdateBlock {
 
  private:
   void gru_pass(std::size_t i, Tensor& net) {
-    const Conv2d& zr = gru_zr_[i];
-    const Conv2d& q = gru_q_[i];
-    const ConvSpec& s = zr.spec();
-    const int H = net.height(), W = net.width();
-    const std::ptrdiff_t n = net.plane();
     internal::copy_channels(net, hx_, 0);
-    const std::size_t patch = static_cast<std::size_t>(s.patch());
-    if (cols_.size() < patch * n) cols_.resize(patch * n);
-    im2col(s, hx_, 0, s.in, cols_.data());
-    zr.forward_cols(cols_.data(), H, W, zr_, Activation::Sigmoid);
-    // [r*h, x]: only the rows of the first kHidden channels change.
-    rh_.ensure(kHidden, H, W);
-    rh_.array() = Eigen::Map<const Eigen::ArrayXf>(zr_.channel(kHidden), rh_.size()) * net.array();
-    im2col(s, rh_, 0, kHidden, cols_.data());
-    q.forward_cols(cols_.data(), H, W, q_, Activation::Tanh);
+    gru_zr_[i].forward(hx_, zr_, scratch_, Activation::Sigmoid);
+    // q = tanh(convq([r*h, x])): r*h replaces h in the first channels of hx.
+    Eigen::Map<Eigen::ArrayXf> rh(hx_.data(), net.size());
+    rh = Eigen::Map<const Eigen::ArrayXf>(zr_.channel(kHidden), net.size()) * net.array();
+    gru_q_[i].forward(hx_, q_, scratch_, Activation::Tanh);
     Eigen::Map<const Eigen::ArrayXf> z(zr_.data(), net.size());
     net.array() = (1.0f - z) * net.array() + z * q_.array();
   }
@@ -166,8 +157,8 @@ class UpdateBlock {
   std::vector<Conv2d> gru_zr_, gru_q_;
   Conv2d head1_, head2_, mask1_, mask2_;
   // Buffers, sized on first use and reused.
-  Tensor cor_[2], flo_[2], cat_, motion_, hx_, zr_, rh_, q_, fh_;
-  Scratch scratch_, cols_;
+  Tensor cor_[2], flo_[2], cat_, motion_, hx_, zr_, q_, fh_;
+  Scratch scratch_;
 };
 
 }  // namespace roft::raft

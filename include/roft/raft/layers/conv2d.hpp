@@ -14,12 +14,13 @@
 #include "roft/core/error.hpp"
 #include "roft/core/internal/aligned_allocator.hpp"
 #include "roft/core/tensor.hpp"
+#include "roft/raft/internal/packed_conv.hpp"
 #include "roft/raft/layers/activation.hpp"
 
 namespace roft::raft {
 
 /// Scratch memory for im2col, reused across calls (grown, never shrunk).
-using Scratch = std::vector<float, internal::AlignedAllocator<float>>;
+using Scratch = std::vector<float, roft::internal::AlignedAllocator<float>>;
 
 /// Geometry of a convolution: channels, kernel, stride, padding (pixels).
 struct ConvSpec {
@@ -82,18 +83,35 @@ class Conv2d {
   }
 
   const ConvSpec& spec() const { return spec_; }
-  RowMatrixXf& weight() { return weight_; }
+  /// Mutable access marks the packed copy stale (it is rebuilt on the next forward).
+  RowMatrixXf& weight() {
+    stale_ = true;
+    return weight_;
+  }
   const RowMatrixXf& weight() const { return weight_; }
-  Eigen::VectorXf& bias() { return bias_; }
+  Eigen::VectorXf& bias() {
+    stale_ = true;
+    return bias_;
+  }
   const Eigen::VectorXf& bias() const { return bias_; }
   /// PyTorch shape of the weight tensor, [out, in, kh, kw].
   std::vector<int64_t> weight_shape() const { return {spec_.out, spec_.in, spec_.kh, spec_.kw}; }
 
-  /// y = act(conv(x) + b). `y` is resized to [out, Ho, Wo]; `scratch` holds the im2col matrix.
+  /// y = act(conv(x) + b). `y` is resized to [out, Ho, Wo]; `scratch` holds packed columns (or
+  /// the im2col matrix). Not to be called from two threads at once (it may repack the weights).
   void forward(const Tensor& x, Tensor& y, Scratch& scratch, Activation act = Activation::None) const {
     check_input(x);
     const int Ho = spec_.out_h(x.height()), Wo = spec_.out_w(x.width());
     y.ensure(spec_.out, Ho, Wo);
+    if constexpr (internal::kHavePackedConv) {
+      if (stale_) {
+        packed_.pack(weight_.data(), spec_.out, spec_.patch());
+        stale_ = false;
+      }
+      const internal::ConvGeometry g{spec_.in, spec_.kh, spec_.kw, spec_.stride, spec_.pad_h, spec_.pad_w};
+      internal::packed_conv(g, packed_, bias_.data(), x, y, act, scratch);
+      return;
+    }
     const Eigen::Index n = static_cast<Eigen::Index>(Ho) * Wo;
     if (is_pointwise()) {
       y.matrix().noalias() = weight_ * x.matrix();
@@ -103,14 +121,6 @@ class Conv2d {
       Eigen::Map<const RowMatrixXf> cols(scratch.data(), spec_.patch(), n);
       y.matrix().noalias() = weight_ * cols;
     }
-    bias_activation(y, act);
-  }
-
-  /// y = act(W * cols + b) for a caller-built im2col matrix `cols` (patch rows x Ho*Wo).
-  void forward_cols(const float* cols, int Ho, int Wo, Tensor& y, Activation act = Activation::None) const {
-    y.ensure(spec_.out, Ho, Wo);
-    Eigen::Map<const RowMatrixXf> c(cols, spec_.patch(), static_cast<Eigen::Index>(Ho) * Wo);
-    y.matrix().noalias() = weight_ * c;
     bias_activation(y, act);
   }
 
@@ -139,6 +149,8 @@ class Conv2d {
   ConvSpec spec_;
   RowMatrixXf weight_;
   Eigen::VectorXf bias_;
+  mutable internal::PackedWeights packed_;
+  mutable bool stale_ = true;
 };
 
 }  // namespace roft::raft
