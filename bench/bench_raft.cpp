@@ -7,6 +7,8 @@
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
+#include <random>
+
 #include "roft/io/image.hpp"
 #include "roft/raft.hpp"
 
@@ -83,6 +85,58 @@ void RaftSmallUpdateStep(benchmark::State& state) {
   state.counters["GFLOP/s"] = benchmark::Counter(2.0 * macs * 60 * 94 * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(RaftSmallUpdateStep)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Dense upsampling + bilinear sampling of 150 points vs the sparse query of the same points,
+// for both upsamplers (bilinear: RAFT-small; convex: RAFT-large, with a random mask).
+raft::FlowResult low_res_result(bool convex) {
+  raft::FlowResult r;
+  r.height = 480;
+  r.width = 752;
+  r.flow_low = Tensor(2, 60, 94);
+  std::mt19937 rng(1);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  for (std::size_t i = 0; i < r.flow_low.size(); ++i) r.flow_low.data()[i] = 2.0f * n(rng);
+  if (convex) {
+    r.up_mask = Tensor(576, 60, 94);
+    for (std::size_t i = 0; i < r.up_mask.size(); ++i) r.up_mask.data()[i] = n(rng);
+  }
+  return r;
+}
+std::vector<Eigen::Vector2f> query_points(int count) {
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<float> ux(0, 751), uy(0, 479);
+  std::vector<Eigen::Vector2f> p(count);
+  for (auto& q : p) q = {ux(rng), uy(rng)};
+  return p;
+}
+void DenseUpsampleThenSample(benchmark::State& state) {
+  const bool convex = state.range(0) != 0;
+  const raft::FlowResult r = low_res_result(convex);
+  const auto pts = query_points(150);
+  std::vector<Eigen::Vector2f> out(pts.size());
+  Tensor dense;
+  for (auto _ : state) {
+    if (convex)
+      raft::upsample_convex8(r.flow_low, r.up_mask, dense);
+    else
+      raft::upsample_bilinear8(r.flow_low, dense);
+    raft::bilinear_sample(dense, pts, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetLabel(convex ? "convex (large)" : "bilinear (small)");
+}
+BENCHMARK(DenseUpsampleThenSample)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->UseRealTime();
+void SparseQuery150(benchmark::State& state) {
+  const bool convex = state.range(0) != 0;
+  const raft::FlowResult r = low_res_result(convex);
+  const auto pts = query_points(150);
+  std::vector<Eigen::Vector2f> out(pts.size());
+  for (auto _ : state) {
+    raft::sample_flow(r, pts, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetLabel(convex ? "convex (large)" : "bilinear (small)");
+}
+BENCHMARK(SparseQuery150)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->UseRealTime();
 }  // namespace
 
 BENCHMARK_MAIN();

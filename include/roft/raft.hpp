@@ -5,6 +5,7 @@
 #include "roft/raft/corr.hpp"
 #include "roft/raft/model.hpp"
 #include "roft/raft/padder.hpp"
+#include "roft/raft/sparse_query.hpp"
 #include "roft/raft/update.hpp"
 #include "roft/raft/upsample.hpp"
 #include "roft/raft/weights.hpp"

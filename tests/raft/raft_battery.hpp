@@ -8,7 +8,10 @@
 #pragma once
 
 #include "../test_support.hpp"
+#include <random>
+
 #include "roft/raft/model.hpp"
+#include "roft/raft/sparse_query.hpp"
 
 namespace roft::test {
 
@@ -104,6 +107,39 @@ void check_pad_and_warm_start(raft::Raft<Config>& model, const io::SafetensorsFi
   CHECK(d.max_abs <= 1e-2);
   d = diff(warm.flow_low, load_tensor(ref, "warm_flow_low"));
   CHECK(d.max_abs <= 1e-2 / 8);
+}
+
+/// Sparse queries equal dense upsampling followed by bilinear sampling (1e-5 px), at 150 points
+/// (random sub-pixel ones, the four corners, and points outside the image that clamp to it), with
+/// and without the dense field having been computed.
+template <class Config>
+void check_sparse_queries(raft::Raft<Config>& model, const Tensor& image1, const Tensor& image2, int iters) {
+  const raft::FlowResult dense = model.compute(image1, image2, iters);
+  raft::RaftOptions o;
+  o.iters = iters;
+  o.dense = false;
+  const raft::FlowResult sparse = model.compute(image1, image2, o);
+  CHECK(sparse.flow.size() == 0);
+  const float W = static_cast<float>(image1.width()), H = static_cast<float>(image1.height());
+  std::vector<Eigen::Vector2f> pts{{0, 0}, {W - 1, 0}, {0, H - 1}, {W - 1, H - 1}, {-3.5f, 10.25f}, {W + 2, H * 0.5f}};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> ux(0, W - 1), uy(0, H - 1);
+  while (pts.size() < 150) pts.emplace_back(ux(rng), uy(rng));
+  std::vector<Eigen::Vector2f> a(pts.size()), b(pts.size()), c(pts.size());
+  raft::bilinear_sample(dense.flow, pts, a);
+  raft::sample_flow(dense, pts, b);
+  raft::sample_flow(sparse, pts, c);
+  double e = 0, e2 = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    e = std::max(e, static_cast<double>((a[i] - b[i]).cwiseAbs().maxCoeff()));
+    e2 = std::max(e2, static_cast<double>((b[i] - c[i]).cwiseAbs().maxCoeff()));
+  }
+  std::printf("  %-44s max|d| %.3g px (dense-less run: %.3g px)\n",
+              (std::string(Config::name) + " sparse query vs dense + bilinear").c_str(), e, e2);
+  CHECK(e <= 1e-5);
+  CHECK(e2 == 0.0);
+  std::vector<Eigen::Vector2f> bad{{std::nanf(""), 1.0f}};
+  CHECK_THROWS_WITH_AS(raft::sample_flow(dense, bad, std::span(a).first(1)), doctest::Contains("not finite"), Error);
 }
 
 }  // namespace roft::test

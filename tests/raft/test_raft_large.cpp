@@ -23,6 +23,8 @@ TEST_SUITE("raft_large") {
       test::check_end_to_end(model, test::load_tensor(ref, "image1"), test::load_tensor(ref, "image2"), ref,
                              "random weights 160x128");
       test::check_pad_and_warm_start(model, gen("large_warm.safetensors"));
+      const auto warm = gen("large_warm.safetensors");
+      test::check_sparse_queries(model, test::load_tensor(warm, "image1"), test::load_tensor(warm, "image2"), 4);
     }
   }
 }

@@ -62,5 +62,12 @@ TEST_SUITE("raft_small") {
     test::check_end_to_end(model(), a, b, ref("small_euroc.safetensors"), "EuRoC V2 752x480");
   }
 
+  TEST_CASE("sparse queries equal dense upsampling + bilinear sampling (EuRoC, and a padded odd size)") {
+    const std::string dir = test::data_dir() + "/flow/euroc_v2_pair/";
+    test::check_sparse_queries(model(), io::read_image(dir + "LK1.png", true), io::read_image(dir + "LK2.png", true), 4);
+    const auto w = ref("small_warm.safetensors");
+    test::check_sparse_queries(model(), test::load_tensor(w, "image1"), test::load_tensor(w, "image2"), 4);
+  }
+
   TEST_CASE("odd size (padding) and warm start") { test::check_pad_and_warm_start(model(), ref("small_warm.safetensors")); }
 }

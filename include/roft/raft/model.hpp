@@ -32,8 +32,19 @@ namespace roft::raft {
 
 /// Output of Raft::compute.
 struct FlowResult {
-  Tensor flow;      ///< [2, H, W], pixels, at the input resolution
+  Tensor flow;      ///< [2, H, W], pixels, at the input resolution (empty unless RaftOptions::dense)
   Tensor flow_low;  ///< [2, Hp/8, Wp/8], 1/8-resolution pixels of the padded image (warm-start input)
+  Tensor up_mask;   ///< [576, Hp/8, Wp/8] convex-upsampling logits (RAFT-large), else empty
+  InputPadder padder{0, 0};
+  int height = 0, width = 0;  ///< input image size
+};
+
+/// How Raft::compute runs.
+struct RaftOptions {
+  int iters = 12;                     ///< refinement iterations (>= 1)
+  PadMode pad_mode = PadMode::Sintel;  ///< where the padding to multiples of 8 goes
+  bool dense = true;                  ///< upsample to a full-resolution field (false: read points with
+                                      ///< sample_flow(), sparse_query.hpp)
 };
 
 template <class Config>
@@ -70,14 +81,20 @@ class Raft {
 
   /// Flow from image1 to image2 ([1 or 3, H, W], values 0..255, RGB). `flow_init` (optional) is a
   /// low-resolution flow [2, Hp/8, Wp/8] to start from, e.g. a previous result's flow_low.
-  FlowResult compute(const Tensor& image1, const Tensor& image2, int iters = 12, const Tensor* flow_init = nullptr,
-                     PadMode pad_mode = PadMode::Sintel) {
+  FlowResult compute(const Tensor& image1, const Tensor& image2, int iters = 12, const Tensor* flow_init = nullptr) {
+    RaftOptions o;
+    o.iters = iters;
+    return compute(image1, image2, o, flow_init);
+  }
+  FlowResult compute(const Tensor& image1, const Tensor& image2, const RaftOptions& options,
+                     const Tensor* flow_init = nullptr) {
+    const int iters = options.iters;
     require(image1.same_shape(image2), "Raft: images have different shapes " + image1.shape_string() + " and " +
                                            image2.shape_string());
     require(image1.channels() == 1 || image1.channels() == 3,
             "Raft: images have " + std::to_string(image1.channels()) + " channels, expected 1 or 3");
     require(iters >= 1, "Raft: iterations must be >= 1, got " + std::to_string(iters));
-    const InputPadder padder(image1.height(), image1.width(), pad_mode);
+    const InputPadder padder(image1.height(), image1.width(), options.pad_mode);
     padder.pad(image2, padded_);
     normalize(padded_, image_);
     encode_features(image_, fmap2_);
@@ -105,10 +122,16 @@ class Raft {
       coords1_.array() += delta_.array();
     }
     FlowResult out;
+    out.padder = padder;
+    out.height = image1.height();
+    out.width = image1.width();
     out.flow_low.ensure(2, h, w);
     out.flow_low.array() = coords1_.array() - coords0_.array();
-    upsample(out.flow_low, Config::convex_upsampling ? &mask_ : nullptr, flow_up_);
-    padder.unpad(flow_up_, out.flow);
+    if constexpr (Config::convex_upsampling) out.up_mask = mask_;
+    if (options.dense) {
+      upsample(out.flow_low, Config::convex_upsampling ? &mask_ : nullptr, flow_up_);
+      padder.unpad(flow_up_, out.flow);
+    }
     return out;
   }
 
