@@ -50,29 +50,51 @@ void RaftSmallFeatureEncoder(benchmark::State& state) {
 }
 BENCHMARK(RaftSmallFeatureEncoder)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void RaftSmallCorrBuild(benchmark::State& state) {
-  auto& m = small();
-  Tensor img, f1, f2;
-  raft::RaftSmall::normalize(euroc().a, img);
-  m.encode_features(img, f1);
-  raft::RaftSmall::normalize(euroc().b, img);
-  m.encode_features(img, f2);
-  for (auto _ : state) m.corr().build(f1, f2);
-  const double n = static_cast<double>(f1.plane());
-  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * n * n * f1.channels() * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["MB"] = static_cast<double>(m.corr().bytes()) / 1e6;
+// Correlation strategies: build + one lookup (an iteration's worth) on random D=128 features at the
+// 1/8 resolution of 480x752 (60x94) and 240x376 (30x47); radius from the first argument.
+template <class Corr>
+void CorrBuild(benchmark::State& state) {
+  const int r = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1)), w = static_cast<int>(state.range(2));
+  Tensor f1(128, h, w), f2(128, h, w);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  for (std::size_t i = 0; i < f1.size(); ++i) f1.data()[i] = n(rng), f2.data()[i] = n(rng);
+  Corr corr(4, r);
+  for (auto _ : state) corr.build(f1, f2);
+  state.counters["MB"] = static_cast<double>(corr.bytes()) / 1e6;
 }
-BENCHMARK(RaftSmallCorrBuild)->Unit(benchmark::kMillisecond)->UseRealTime();
+template <class Corr>
+void CorrLookup(benchmark::State& state) {
+  const int r = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1)), w = static_cast<int>(state.range(2));
+  Tensor f1(128, h, w), f2(128, h, w), coords, out;
+  std::mt19937 rng(3);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  for (std::size_t i = 0; i < f1.size(); ++i) f1.data()[i] = n(rng), f2.data()[i] = n(rng);
+  Corr corr(4, r);
+  corr.build(f1, f2);
+  raft::RaftSmall::coords_grid(h, w, coords);
+  for (std::size_t i = 0; i < coords.size(); ++i) coords.data()[i] += 2.0f * n(rng);
+  for (auto _ : state) corr.lookup(coords, out);
+  state.counters["lookups/s"] = benchmark::Counter(static_cast<double>(h) * w, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["MB"] = static_cast<double>(corr.bytes()) / 1e6;
+}
+#define ROFT_CORR_ARGS ->Args({3, 60, 94})->Args({4, 60, 94})->Args({3, 30, 47})->Args({4, 30, 47})->UseRealTime()
+BENCHMARK(CorrBuild<raft::AllPairsCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(CorrBuild<raft::OnDemandCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond);
+BENCHMARK(CorrLookup<raft::AllPairsCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond);
+BENCHMARK(CorrLookup<raft::OnDemandCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond);
 
-void RaftSmallCorrLookup(benchmark::State& state) {
-  auto& m = small();
-  Tensor coords, out;
-  raft::RaftSmall::coords_grid(60, 94, coords);
-  for (std::size_t i = 0; i < coords.size(); ++i) coords.data()[i] += 0.37f;
-  for (auto _ : state) m.corr().lookup(coords, out);
-  state.counters["lookups/s"] = benchmark::Counter(60.0 * 94, benchmark::Counter::kIsIterationInvariantRate);
+void RaftSmallOnDemandEuRoC(benchmark::State& state) {
+  static raft::RaftSmallOnDemand m(ROFT_WEIGHTS_DIR "/raft-small.safetensors");
+  const Pair& p = euroc();
+  m.compute(p.a, p.b, 12);
+  for (auto _ : state) {
+    auto r = m.compute(p.a, p.b, 12);
+    benchmark::DoNotOptimize(r.flow.data());
+  }
+  state.SetLabel("480x752, 12 iterations");
 }
-BENCHMARK(RaftSmallCorrLookup)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(RaftSmallOnDemandEuRoC)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
 void RaftSmallUpdateStep(benchmark::State& state) {
   auto& m = small();

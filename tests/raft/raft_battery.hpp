@@ -17,9 +17,9 @@ namespace roft::test {
 
 inline constexpr double kStageRel = 1e-4;
 
-template <class Config>
-void check_stages(raft::Raft<Config>& model, const io::SafetensorsFile& ref) {
-  using Model = raft::Raft<Config>;
+template <class Config, class Corr>
+void check_stages(raft::Raft<Config, Corr>& model, const io::SafetensorsFile& ref) {
+  using Model = raft::Raft<Config, Corr>;
   Tensor img, fmap, net, inp, cnet;
   Model::normalize(load_tensor(ref, "image1"), img);
   model.encode_features(img, fmap);
@@ -76,8 +76,8 @@ void check_stages(raft::Raft<Config>& model, const io::SafetensorsFile& ref) {
 }
 
 /// End to end, 12 iterations, against the reference's flow_up; returns our flow.
-template <class Config>
-Tensor check_end_to_end(raft::Raft<Config>& model, const Tensor& image1, const Tensor& image2,
+template <class Config, class Corr>
+Tensor check_end_to_end(raft::Raft<Config, Corr>& model, const Tensor& image1, const Tensor& image2,
                         const io::SafetensorsFile& ref, const std::string& what) {
   raft::FlowResult r = model.compute(image1, image2, 12);
   const Diff d = diff(r.flow, load_tensor(ref, "flow_up"));
@@ -91,8 +91,8 @@ Tensor check_end_to_end(raft::Raft<Config>& model, const Tensor& image1, const T
 
 /// Padding (odd size) and warm start: 4 cold iterations, then 4 warm-started from the
 /// reference's cold low-resolution flow.
-template <class Config>
-void check_pad_and_warm_start(raft::Raft<Config>& model, const io::SafetensorsFile& ref) {
+template <class Config, class Corr>
+void check_pad_and_warm_start(raft::Raft<Config, Corr>& model, const io::SafetensorsFile& ref) {
   const Tensor i1 = load_tensor(ref, "image1"), i2 = load_tensor(ref, "image2");
   raft::FlowResult cold = model.compute(i1, i2, 4);
   Diff d = diff(cold.flow, load_tensor(ref, "cold_flow_up"));
@@ -112,8 +112,8 @@ void check_pad_and_warm_start(raft::Raft<Config>& model, const io::SafetensorsFi
 /// Sparse queries equal dense upsampling followed by bilinear sampling (1e-5 px), at 150 points
 /// (random sub-pixel ones, the four corners, and points outside the image that clamp to it), with
 /// and without the dense field having been computed.
-template <class Config>
-void check_sparse_queries(raft::Raft<Config>& model, const Tensor& image1, const Tensor& image2, int iters) {
+template <class Config, class Corr>
+void check_sparse_queries(raft::Raft<Config, Corr>& model, const Tensor& image1, const Tensor& image2, int iters) {
   const raft::FlowResult dense = model.compute(image1, image2, iters);
   raft::RaftOptions o;
   o.iters = iters;

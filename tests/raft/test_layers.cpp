@@ -8,6 +8,7 @@
 
 #include "../test_support.hpp"
 #include "roft/raft/corr.hpp"
+#include "roft/raft/corr_on_demand.hpp"
 #include "roft/raft/layers/conv_norm.hpp"
 #include "roft/raft/model.hpp"
 #include "roft/raft/padder.hpp"
@@ -203,6 +204,35 @@ TEST_SUITE("raft_layers") {
       CHECK(out.channel(c)[0] == 0.0f);
       CHECK(out.channel(c)[1] == 0.0f);
     }
+  }
+
+  TEST_CASE("correlation: OnDemand equals AllPairs to 1e-5 relative, radius 3 and 4, every level") {
+    for (const int r : {3, 4}) {
+      const Tensor f1 = random_tensor(64, 30, 47, 3), f2 = random_tensor(64, 30, 47, 4);
+      AllPairsCorr all(4, r);
+      OnDemandCorr od(4, r);
+      all.build(f1, f2);
+      od.build(f1, f2);
+      Tensor coords(2, 30, 47);
+      std::mt19937 rng(9);
+      std::uniform_real_distribution<float> u(-12.0f, 58.0f);
+      for (std::size_t i = 0; i < coords.size(); ++i) coords.data()[i] = u(rng);
+      coords(0, 0, 0) = std::nanf("");
+      Tensor a, b;
+      all.lookup(coords, a);
+      od.lookup(coords, b);
+      const test::Diff d = test::diff(b, a);
+      CAPTURE(r);
+      CHECK(d.relative() <= 1e-5);
+    }
+    // Memory at RAFT-small's 480x752 feature size (60x94, D = 128): at most 1/20 of AllPairs.
+    const Tensor f = random_tensor(128, 60, 94, 5);
+    AllPairsCorr all(4, 3);
+    OnDemandCorr od(4, 3);
+    all.build(f, f);
+    od.build(f, f);
+    std::printf("  correlation memory at 60x94x128: AllPairs %.1f MB, OnDemand %.2f MB\n", all.bytes() / 1e6, od.bytes() / 1e6);
+    CHECK(od.bytes() * 20 <= all.bytes());
   }
 
   TEST_CASE("correlation: errors for mismatched maps and coordinates") {

@@ -27,4 +27,10 @@ TEST_SUITE("raft_large") {
       test::check_sparse_queries(model, test::load_tensor(warm, "image1"), test::load_tensor(warm, "image2"), 4);
     }
   }
+
+  TEST_CASE("OnDemand correlation (radius 4) matches PyTorch too") {
+    raft::RaftLargeOnDemand model(test::generated_dir() + "/raft_large_random_torchvision.safetensors");
+    test::check_stages(model, gen("large_stages.safetensors"));
+    test::check_pad_and_warm_start(model, gen("large_warm.safetensors"));
+  }
 }

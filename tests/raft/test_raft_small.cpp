@@ -69,5 +69,14 @@ TEST_SUITE("raft_small") {
     test::check_sparse_queries(model(), test::load_tensor(w, "image1"), test::load_tensor(w, "image2"), 4);
   }
 
+  TEST_CASE("OnDemand correlation: same model output, PyTorch comparisons still pass") {
+    static_assert(raft::CorrelationPolicy<raft::AllPairsCorr> && raft::CorrelationPolicy<raft::OnDemandCorr>);
+    raft::RaftSmallOnDemand od(env_or("ROFT_SMALL_WEIGHTS", test::weights_dir() + "/raft-small.safetensors"));
+    test::check_stages(od, ref("small_stages.safetensors"));
+    const std::string dir = test::data_dir() + "/flow/middlebury_urban/";
+    test::check_end_to_end(od, io::read_image(dir + "frame10.png"), io::read_image(dir + "frame11.png"),
+                           ref("small_urban.safetensors"), "Urban 640x480 (OnDemand)");
+  }
+
   TEST_CASE("odd size (padding) and warm start") { test::check_pad_and_warm_start(model(), ref("small_warm.safetensors")); }
 }

@@ -15,12 +15,26 @@
 #pragma once
 
 #include <cmath>
+#include <concepts>
+#include <cstddef>
 #include <vector>
 
 #include "roft/core/error.hpp"
 #include "roft/core/tensor.hpp"
+#include "roft/raft/internal/packed_conv.hpp"
 
 namespace roft::raft {
+
+/// What Raft<Config, Corr> needs of a correlation strategy: built from two feature maps
+/// [D, H, W], then looked up at [2, H, W] coordinates into [levels * (2r+1)^2, H, W] features.
+/// Implementations: AllPairsCorr (below) and OnDemandCorr (corr_on_demand.hpp).
+template <class C>
+concept CorrelationPolicy = std::constructible_from<C, int, int> && requires(C c, const C cc, const Tensor& t, Tensor& o) {
+  c.build(t, t);
+  cc.lookup(t, o);
+  { cc.out_channels() } -> std::convertible_to<int>;
+  { cc.bytes() } -> std::convertible_to<std::size_t>;
+};
 
 class AllPairsCorr {
  public:
@@ -42,23 +56,32 @@ class AllPairsCorr {
     pyramid_.resize(levels_);
     dims_.resize(levels_);
     const Eigen::Index n = f1.plane();
-    pyramid_[0].resize(n, n);
-    pyramid_[0].noalias() = f1.matrix().transpose() * f2.matrix();
-    pyramid_[0] *= 1.0f / std::sqrt(static_cast<float>(f1.channels()));
+    const float inv_sqrt_d = 1.0f / std::sqrt(static_cast<float>(f1.channels()));
+    pyramid_[0].ensure(static_cast<int>(n), f2.height(), f2.width());
     dims_[0] = {f2.height(), f2.width()};
+    if constexpr (internal::kHavePackedConv) {
+      // Level 0 is a 1x1 convolution of f2 whose weight rows are f1's pixels / sqrt(D).
+      a_ = f1.matrix().transpose() * inv_sqrt_d;
+      packed_a_.pack(a_.data(), static_cast<int>(n), f1.channels());
+      zeros_.assign(static_cast<std::size_t>(n), 0.0f);
+      internal::packed_gemm_rows(packed_a_, zeros_.data(), f2, pyramid_[0], Activation::None, scratch_);
+    } else {
+      pyramid_[0].matrix().noalias() = f1.matrix().transpose() * f2.matrix();
+      pyramid_[0].matrix() *= inv_sqrt_d;
+    }
     for (int l = 1; l < levels_; ++l) {
       const auto [ph, pw] = dims_[l - 1];
       const int h = ph / 2, w = pw / 2;
       require(h >= 1 && w >= 1, "AllPairsCorr: feature map " + f1.shape_string() + " too small for " +
                                     std::to_string(levels_) + " pyramid levels");
       dims_[l] = {h, w};
-      pyramid_[l].resize(n, static_cast<Eigen::Index>(h) * w);
-      const RowMatrixXf& src = pyramid_[l - 1];
-      RowMatrixXf& dst = pyramid_[l];
+      pyramid_[l].ensure(static_cast<int>(n), h, w);
+      const Tensor& src = pyramid_[l - 1];
+      Tensor& dst = pyramid_[l];
 #pragma omp parallel for schedule(static)
       for (Eigen::Index p = 0; p < n; ++p) {
-        const float* s = src.data() + p * src.cols();
-        float* d = dst.data() + p * dst.cols();
+        const float* s = src.channel(static_cast<int>(p));
+        float* d = dst.channel(static_cast<int>(p));
         for (int y = 0; y < h; ++y)
           for (int x = 0; x < w; ++x) {
             const float* r0 = s + (2 * y) * pw + 2 * x;
@@ -84,7 +107,7 @@ class AllPairsCorr {
     for (Eigen::Index p = 0; p < n; ++p) {
       for (int l = 0; l < levels_; ++l) {
         const auto [h, w] = dims_[l];
-        const float* map = pyramid_[l].data() + p * pyramid_[l].cols();
+        const float* map = pyramid_[l].channel(static_cast<int>(p));
         const float scale = 1.0f / static_cast<float>(1 << l);
         const float cx = cx0[p] * scale, cy = cy0[p] * scale;
         float* o = out.data() + static_cast<Eigen::Index>(l) * k * k * n + p;
@@ -126,14 +149,17 @@ class AllPairsCorr {
   /// Bytes held by the pyramid.
   std::size_t bytes() const {
     std::size_t b = 0;
-    for (const auto& m : pyramid_) b += static_cast<std::size_t>(m.size()) * sizeof(float);
+    for (const auto& m : pyramid_) b += m.size() * sizeof(float);
     return b;
   }
 
  private:
   int levels_, radius_;
   int h1_ = 0, w1_ = 0;
-  std::vector<RowMatrixXf> pyramid_;
+  std::vector<Tensor> pyramid_;  ///< level l: [H*W, h_l, w_l], one map per query pixel
+  RowMatrixXf a_;  ///< f1^T / sqrt(D), kept to avoid a reallocation per build
+  internal::PackedWeights packed_a_;
+  internal::FloatBuffer zeros_, scratch_;
   std::vector<std::pair<int, int>> dims_;
 };
 

@@ -1,5 +1,6 @@
-// roft/raft/model.hpp — RAFT (Teed & Deng, ECCV 2020) on the CPU: Raft<Config> for
-// Config = RaftSmallConfig or RaftLargeConfig (config.hpp).
+// roft/raft/model.hpp — RAFT (Teed & Deng, ECCV 2020) on the CPU: Raft<Config, Corr> for
+// Config = RaftSmallConfig or RaftLargeConfig (config.hpp) and Corr = AllPairsCorr (the
+// precomputed pyramid, corr.hpp) or OnDemandCorr (window dot products, corr_on_demand.hpp).
 //
 // compute(image1, image2, iters):
 //   1. pad both images to multiples of 8 (InputPadder: replicate, centred), normalise 2*(I/255)-1
@@ -22,6 +23,7 @@
 #include "roft/io/safetensors.hpp"
 #include "roft/raft/config.hpp"
 #include "roft/raft/corr.hpp"
+#include "roft/raft/corr_on_demand.hpp"
 #include "roft/raft/encoder.hpp"
 #include "roft/raft/padder.hpp"
 #include "roft/raft/update.hpp"
@@ -47,10 +49,11 @@ struct RaftOptions {
                                       ///< sample_flow(), sparse_query.hpp)
 };
 
-template <class Config>
+template <class Config, CorrelationPolicy Corr = AllPairsCorr>
 class Raft {
  public:
   using config_type = Config;
+  using corr_type = Corr;
 
   /// Loads and checks weights from a safetensors file (see weights.hpp).
   explicit Raft(const std::string& weights_path) : Raft(io::SafetensorsFile::read(weights_path)) {}
@@ -161,7 +164,7 @@ class Raft {
     net.array() = Eigen::Map<const Eigen::ArrayXf>(cnet_out_.data(), hd * n).tanh();
     inp.array() = Eigen::Map<const Eigen::ArrayXf>(cnet_out_.channel(hd), cd * n).max(0.0f);
   }
-  AllPairsCorr& corr() { return corr_; }
+  Corr& corr() { return corr_; }
   UpdateBlock<Config>& update_block() { return update_; }
   /// 1/8-resolution flow [2, H, W] (and, for RAFT-large, the mask [576, H, W]) -> [2, 8H, 8W].
   static void upsample(const Tensor& flow_low, const Tensor* mask, Tensor& out) {
@@ -190,7 +193,7 @@ class Raft {
         corr_(Config::corr_levels, Config::corr_radius) {}
 
   Encoder<typename Config::Block> fnet_, cnet_;
-  AllPairsCorr corr_;
+  Corr corr_;
   UpdateBlock<Config> update_;
   Tensor padded_, image_, fmap1_, fmap2_, cnet_out_, net_, inp_, coords0_, coords1_, flow_, corr_feat_, delta_,
       mask_, flow_up_;
@@ -198,5 +201,7 @@ class Raft {
 
 using RaftSmall = Raft<RaftSmallConfig>;
 using RaftLarge = Raft<RaftLargeConfig>;
+using RaftSmallOnDemand = Raft<RaftSmallConfig, OnDemandCorr>;
+using RaftLargeOnDemand = Raft<RaftLargeConfig, OnDemandCorr>;
 
 }  // namespace roft::raft

@@ -172,6 +172,42 @@ inline void packed_conv(const ConvGeometry& g, const PackedWeights& w, const flo
 #endif
 }
 
+/// y[M, N] = act(W * x + bias) for a [K, H, W] input used as a [K, N] matrix (a 1x1 convolution),
+/// with the loops the other way round from packed_conv: all of x is packed first, then, per chunk of
+/// columns that fits L2, the threads split the rows of y. For M >> K (the correlation volume:
+/// M = N = H*W, K = D) this writes y in long row runs instead of scattered 32-column strips. `scratch` grows to K * N (rounded up).
+inline void packed_gemm_rows(const PackedWeights& w, const float* bias, const Tensor& x, Tensor& y, Activation act,
+                             FloatBuffer& scratch) {
+#if defined(__AVX512F__)
+  const int N = y.height() * y.width(), M = w.M, K = w.K;
+  const int npanels = (N + kNR - 1) / kNR, mpanels = (M + kMR - 1) / kMR;
+  const std::size_t block = static_cast<std::size_t>(K) * kNR;
+  if (scratch.size() < block * npanels) scratch.resize(block * npanels);
+  const ConvGeometry g{K, 1, 1, 1, 0, 0};
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (int p = 0; p < npanels; ++p) pack_cols(g, x, y.height(), y.width(), p * kNR, scratch.data() + block * p);
+    // Column chunks whose packed block (chunk * K * kNR floats) stays in L2 while every row panel
+    // of W streams past it; each row of y is written in contiguous chunk * kNR runs.
+    const int chunk = std::max(1, static_cast<int>((256 * 1024 / sizeof(float)) / block));
+    for (int p0 = 0; p0 < npanels; p0 += chunk) {
+      const int p1 = std::min(npanels, p0 + chunk);
+#pragma omp for schedule(static)
+      for (int mp = 0; mp < mpanels; ++mp) {
+        const int rows = std::min(kMR, M - mp * kMR);
+        for (int p = p0; p < p1; ++p)
+          micro_kernel(K, w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR, scratch.data() + block * p,
+                       bias + mp * kMR, rows, std::min(kNR, N - p * kNR),
+                       y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * N + p * kNR, N, act);
+      }
+    }
+  }
+#else
+  (void)w, (void)bias, (void)x, (void)y, (void)act, (void)scratch;
+#endif
+}
+
 /// Whether packed_conv is compiled in (AVX-512 builds).
 inline constexpr bool kHavePackedConv =
 #if defined(__AVX512F__)
