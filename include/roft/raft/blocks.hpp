@@ -87,12 +87,12 @@ class BottleneckBlock {
   void forward(const Tensor& x, Tensor& y, Scratch& s) {
     conv1_.forward(x, t1_, s, Activation::ReLU);
     conv2_.forward(t1_, t2_, s, Activation::ReLU);
-    conv3_.forward(t2_, t1_, s, Activation::ReLU);
+    conv3_.forward(t2_, t3_, s, Activation::ReLU);
     if (has_downsample_) {
-      downsample_.forward(x, t2_, s, Activation::None);
-      internal::add_relu(t2_, t1_, y);
+      downsample_.forward(x, t4_, s, Activation::None);
+      internal::add_relu(t4_, t3_, y);
     } else {
-      internal::add_relu(x, t1_, y);
+      internal::add_relu(x, t3_, y);
     }
   }
 
@@ -100,7 +100,7 @@ class BottleneckBlock {
   ConvNorm conv1_, conv2_, conv3_;
   bool has_downsample_;
   ConvNorm downsample_;
-  Tensor t1_, t2_;
+  Tensor t1_, t2_, t3_, t4_;  // fixed shapes: reused across calls without reallocation
 };
 
 }  // namespace roft::raft

@@ -26,6 +26,7 @@ class Encoder {
       blocks_.emplace_back(dims[l], dims[l + 1], strides[l], norm);
       blocks_.emplace_back(dims[l + 1], dims[l + 1], 1, norm);
     }
+    block_out_.resize(blocks_.size());
   }
 
   template <class Visitor>
@@ -47,19 +48,22 @@ class Encoder {
   void forward(const Tensor& image, Tensor& out) {
     require(image.channels() == 3 && image.height() % 8 == 0 && image.width() % 8 == 0,
             "Encoder: input " + image.shape_string() + ", expected [3, H, W] with H, W multiples of 8");
-    stem_.forward(image, a_, scratch_, Activation::ReLU);
-    for (auto& b : blocks_) {
-      b.forward(a_, b_, scratch_);
-      std::swap(a_, b_);
+    stem_.forward(image, stem_out_, scratch_, Activation::ReLU);
+    const Tensor* x = &stem_out_;
+    for (std::size_t i = 0; i < blocks_.size(); ++i) {
+      blocks_[i].forward(*x, block_out_[i], scratch_);
+      x = &block_out_[i];
     }
-    head_.forward(a_, out, scratch_, Activation::None);
+    head_.forward(*x, out, scratch_, Activation::None);
   }
 
  private:
   ConvNorm stem_;
   std::vector<Block> blocks_;
   Conv2d head_;
-  Tensor a_, b_;
+  // One buffer per layer, so that no buffer changes shape (and is reallocated) between calls.
+  Tensor stem_out_;
+  std::vector<Tensor> block_out_;
   Scratch scratch_;
 };
 

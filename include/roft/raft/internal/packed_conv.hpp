@@ -6,7 +6,8 @@
 // column panels of kNR = 32 pixels (two zmm registers): each thread packs the [K, kNR] block of
 // cols for its panel straight from the input tensor (im2col never exists as a whole), then runs a
 // kMR x kNR micro-kernel over all K for every weight panel, with bias and activation applied on
-// the way out. Every output element is one thread's sequential sum over k, so results do not
+// the way out. A 1x1 stride-1 convolution skips the packing and reads its input rows directly.
+// Every output element is one thread's sequential sum over k, so results do not
 // depend on the thread count.
 #pragma once
 
@@ -16,6 +17,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <vector>
 
@@ -53,6 +55,29 @@ struct ConvGeometry {
   int in, kh, kw, stride, pad_h, pad_w;
 };
 
+/// o[i] = row[ix0 + i*stride] (0 outside [0, W)) for i < len. Stride 2 on AVX-512: two masked loads
+/// (out-of-row lanes read as zero and are never touched) and one even-lane permute per 16 outputs.
+inline void pack_strided(const float* row, int W, int ix0, int stride, int len, float* o) {
+#if defined(__AVX512F__)
+  if (stride == 2) {
+    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    for (int i = 0; i < len; i += 16) {
+      const int n = std::min(16, len - i), ix = ix0 + 2 * i;
+      const int lo = std::clamp(-ix, 0, 32), hi = std::clamp(std::min(W - ix, 2 * n - 1), lo, 32);
+      const uint32_t bits = static_cast<uint32_t>((uint64_t{1} << hi) - (uint64_t{1} << lo));
+      const __m512 a = _mm512_maskz_loadu_ps(static_cast<__mmask16>(bits & 0xFFFF), row + ix);
+      const __m512 b = _mm512_maskz_loadu_ps(static_cast<__mmask16>(bits >> 16), row + ix + 16);
+      _mm512_mask_storeu_ps(o + i, static_cast<__mmask16>((1u << n) - 1), _mm512_permutex2var_ps(a, even, b));
+    }
+    return;
+  }
+#endif
+  for (int i = 0; i < len; ++i) {
+    const int ix = ix0 + i * stride;
+    o[i] = (ix >= 0 && ix < W) ? row[ix] : 0.0f;
+  }
+}
+
 /// Packs columns [n0, n0 + kNR) of the im2col matrix of `x` into `dst` ([K][kNR], zeros past N).
 inline void pack_cols(const ConvGeometry& g, const Tensor& x, int Ho, int Wo, int n0, float* dst) {
   const int H = x.height(), W = x.width();
@@ -79,45 +104,59 @@ inline void pack_cols(const ConvGeometry& g, const Tensor& x, int Ho, int Wo, in
     runs[nruns++] = {oy, ox, c, len};
     c += len;
   }
-  for (int k = 0; k < K; ++k) {
-    const int ci = k / (g.kh * g.kw), ky = (k / g.kw) % g.kh, kx = k % g.kw;
+  float* d = dst;
+  for (int ci = 0; ci < g.in; ++ci) {
     const float* src = x.channel(ci);
-    float* d = dst + static_cast<std::ptrdiff_t>(k) * kNR;
-    std::fill(d + ncols, d + kNR, 0.0f);
-    for (int r = 0; r < nruns; ++r) {
-      const Run& run = runs[r];
-      float* o = d + run.col;
-      const int iy = run.oy * g.stride - g.pad_h + ky;
-      if (iy < 0 || iy >= H) {
-        std::fill(o, o + run.len, 0.0f);
-        continue;
-      }
-      const float* row = src + static_cast<std::ptrdiff_t>(iy) * W;
-      if (g.stride == 1) {
-        const int ix0 = run.ox - g.pad_w + kx;  // input column of the run's first output
-        const int lo = std::clamp(-ix0, 0, run.len), hi = std::clamp(W - ix0, lo, run.len);
-        std::fill(o, o + lo, 0.0f);
-        std::memcpy(o + lo, row + ix0 + lo, sizeof(float) * (hi - lo));
-        std::fill(o + hi, o + run.len, 0.0f);
-      } else {
-        for (int i = 0; i < run.len; ++i) {
-          const int ix = (run.ox + i) * g.stride - g.pad_w + kx;
-          o[i] = (ix >= 0 && ix < W) ? row[ix] : 0.0f;
+    for (int ky = 0; ky < g.kh; ++ky)
+      for (int kx = 0; kx < g.kw; ++kx, d += kNR) {
+        std::fill(d + ncols, d + kNR, 0.0f);
+        for (int r = 0; r < nruns; ++r) {
+          const Run& run = runs[r];
+          float* o = d + run.col;
+          const int iy = run.oy * g.stride - g.pad_h + ky;
+          if (iy < 0 || iy >= H) {
+            std::fill(o, o + run.len, 0.0f);
+            continue;
+          }
+          const float* row = src + static_cast<std::ptrdiff_t>(iy) * W;
+          const int ix0 = run.ox * g.stride - g.pad_w + kx;
+          if (g.stride == 1) {
+            const int lo = std::clamp(-ix0, 0, run.len), hi = std::clamp(W - ix0, lo, run.len);
+            std::fill(o, o + lo, 0.0f);
+            std::memcpy(o + lo, row + ix0 + lo, sizeof(float) * (hi - lo));
+            std::fill(o + hi, o + run.len, 0.0f);
+          } else {
+            pack_strided(row, W, ix0, g.stride, run.len, o);
+          }
         }
       }
-    }
   }
 }
 
 #if defined(__AVX512F__)
 /// acc[r] += A[k][r] * B[k][0:32] over k, for kMR rows; then y rows = act(acc + bias).
-inline void micro_kernel(int K, const float* A, const float* B, const float* bias, int rows, int ncols, float* y,
-                         std::ptrdiff_t ldy, Activation act) {
+/// B is [K][ldb] with the kNR columns at B[k * ldb]; `direct` means B is the caller's unpacked
+/// matrix (any alignment; lanes past ncols are not read).
+template <bool direct>
+inline void micro_kernel(int K, const float* A, const float* B, std::ptrdiff_t ldb, const float* bias, int rows,
+                         int ncols, float* y, std::ptrdiff_t ldy, Activation act) {
   __m512 c0[kMR], c1[kMR];
   for (int r = 0; r < kMR; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
+  const __mmask16 m0 = ncols >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << ncols) - 1);
+  const __mmask16 m1 = ncols >= 32 ? __mmask16(0xFFFF) : ncols <= 16 ? __mmask16(0) : __mmask16((1u << (ncols - 16)) - 1);
   for (int k = 0; k < K; ++k) {
-    const __m512 b0 = _mm512_load_ps(B + static_cast<std::ptrdiff_t>(k) * kNR);
-    const __m512 b1 = _mm512_load_ps(B + static_cast<std::ptrdiff_t>(k) * kNR + 16);
+    const float* b = B + static_cast<std::ptrdiff_t>(k) * ldb;
+    __m512 b0, b1;
+    if constexpr (direct) {
+      // The input rows are K separate streams; prefetch the next panel's part of this one.
+      _mm_prefetch(reinterpret_cast<const char*>(b + 4 * kNR), _MM_HINT_T0);
+      _mm_prefetch(reinterpret_cast<const char*>(b + 4 * kNR + 16), _MM_HINT_T0);
+      b0 = _mm512_maskz_loadu_ps(m0, b);
+      b1 = _mm512_maskz_loadu_ps(m1, b + 16);
+    } else {
+      b0 = _mm512_load_ps(b);
+      b1 = _mm512_load_ps(b + 16);
+    }
     const float* a = A + static_cast<std::ptrdiff_t>(k) * kMR;
 #pragma GCC unroll 12
     for (int r = 0; r < kMR; ++r) {
@@ -126,8 +165,6 @@ inline void micro_kernel(int K, const float* A, const float* B, const float* bia
       c1[r] = _mm512_fmadd_ps(av, b1, c1[r]);
     }
   }
-  const __mmask16 m0 = ncols >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << ncols) - 1);
-  const __mmask16 m1 = ncols >= 32 ? __mmask16(0xFFFF) : ncols <= 16 ? __mmask16(0) : __mmask16((1u << (ncols - 16)) - 1);
   const __m512 zero = _mm512_setzero_ps();
   for (int r = 0; r < rows; ++r) {
     const __m512 bv = _mm512_set1_ps(bias[r]);
@@ -155,16 +192,21 @@ inline void packed_conv(const ConvGeometry& g, const PackedWeights& w, const flo
   const std::size_t block = static_cast<std::size_t>(K) * kNR;
   if (scratch.size() < block * threads) scratch.resize(block * threads);
   const std::ptrdiff_t ldy = N;
+  const bool pointwise = g.kh == 1 && g.kw == 1 && g.stride == 1 && g.pad_h == 0 && g.pad_w == 0;
 #pragma omp parallel for schedule(static)
   for (int p = 0; p < npanels; ++p) {
-    float* B = scratch.data() + block * omp_get_thread_num();
     const int n0 = p * kNR;
-    pack_cols(g, x, Ho, Wo, n0, B);
     const int ncols = std::min(kNR, N - n0);
+    float* B = scratch.data() + block * omp_get_thread_num();
+    if (!pointwise) pack_cols(g, x, Ho, Wo, n0, B);  // a 1x1 conv reads its input rows directly
     for (int mp = 0; mp * kMR < M; ++mp) {
       const int rows = std::min(kMR, M - mp * kMR);
-      micro_kernel(K, w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR, B, bias + mp * kMR, rows, ncols,
-                   y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * ldy + n0, ldy, act);
+      const float* A = w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR;
+      float* out = y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * ldy + n0;
+      if (pointwise)
+        micro_kernel<true>(K, A, x.data() + n0, N, bias + mp * kMR, rows, ncols, out, ldy, act);
+      else
+        micro_kernel<false>(K, A, B, kNR, bias + mp * kMR, rows, ncols, out, ldy, act);
     }
   }
 #else
@@ -197,8 +239,8 @@ inline void packed_gemm_rows(const PackedWeights& w, const float* bias, const Te
       for (int mp = 0; mp < mpanels; ++mp) {
         const int rows = std::min(kMR, M - mp * kMR);
         for (int p = p0; p < p1; ++p)
-          micro_kernel(K, w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR, scratch.data() + block * p,
-                       bias + mp * kMR, rows, std::min(kNR, N - p * kNR),
+          micro_kernel<false>(K, w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR, scratch.data() + block * p,
+                              kNR, bias + mp * kMR, rows, std::min(kNR, N - p * kNR),
                        y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * N + p * kNR, N, act);
       }
     }

@@ -23,23 +23,19 @@ enum class Norm { None, Instance, Batch };
 
 inline constexpr float kNormEps = 1e-5f;
 
-/// Instance-normalises every channel of `x` in place (statistics accumulated in double), then
-/// applies `act`.
+/// Instance-normalises every channel of `x` in place (two passes: mean, then the mean of squared
+/// deviations), then applies `act`. Sums are Eigen's vectorised reductions in float (16-lane
+/// partial sums combined pairwise: relative error ~1e-7 at RAFT's sizes).
 inline void instance_norm(Tensor& x, Activation act = Activation::None) {
   const std::ptrdiff_t n = x.plane();
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < x.channels(); ++c) {
     float* p = x.channel(c);
-    double sum = 0.0;
-    for (std::ptrdiff_t i = 0; i < n; ++i) sum += p[i];
-    const double mean = sum / static_cast<double>(n);
-    double sq = 0.0;
-    for (std::ptrdiff_t i = 0; i < n; ++i) sq += (p[i] - mean) * (p[i] - mean);
-    const double var = sq / static_cast<double>(n);
-    const float inv = static_cast<float>(1.0 / std::sqrt(var + kNormEps));
-    const float m = static_cast<float>(mean);
     Eigen::Map<Eigen::ArrayXf> a(p, n);
-    a = (a - m) * inv;
+    const float mean = a.sum() / static_cast<float>(n);
+    const float var = (a - mean).square().sum() / static_cast<float>(n);
+    const float inv = 1.0f / std::sqrt(var + kNormEps);
+    a = (a - mean) * inv;
     apply_activation(act, p, n);
   }
 }
