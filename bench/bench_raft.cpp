@@ -42,6 +42,20 @@ void RaftSmallEuRoC(benchmark::State& state) {
 }
 BENCHMARK(RaftSmallEuRoC)->Arg(12)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
+// RAFT-large with random weights (no pretrained RAFT-large here; timing does not depend on values),
+// written once by weights_tools/make_reference.py large into build/tests/generated.
+void RaftLargeEuRoC(benchmark::State& state) {
+  static raft::RaftLarge m(ROFT_GENERATED_DIR "/raft_large_random_torchvision.safetensors");
+  const Pair& p = euroc();
+  m.compute(p.a, p.b, 12);
+  for (auto _ : state) {
+    auto r = m.compute(p.a, p.b, 12);
+    benchmark::DoNotOptimize(r.flow.data());
+  }
+  state.SetLabel("480x752, 12 iterations");
+}
+BENCHMARK(RaftLargeEuRoC)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
+
 void RaftSmallFeatureEncoder(benchmark::State& state) {
   auto& m = small();
   Tensor img, f;
