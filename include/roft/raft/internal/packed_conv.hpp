@@ -141,6 +141,7 @@ template <bool direct>
 inline void micro_kernel(int K, const float* A, const float* B, std::ptrdiff_t ldb, const float* bias, int rows,
                          int ncols, float* y, std::ptrdiff_t ldy, Activation act) {
   __m512 c0[kMR], c1[kMR];
+#pragma GCC unroll 12
   for (int r = 0; r < kMR; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
   const __mmask16 m0 = ncols >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << ncols) - 1);
   const __mmask16 m1 = ncols >= 32 ? __mmask16(0xFFFF) : ncols <= 16 ? __mmask16(0) : __mmask16((1u << (ncols - 16)) - 1);
@@ -166,7 +167,10 @@ inline void micro_kernel(int K, const float* A, const float* B, std::ptrdiff_t l
     }
   }
   const __m512 zero = _mm512_setzero_ps();
-  for (int r = 0; r < rows; ++r) {
+  // Unrolled over all kMR rows (constant indices keep c0/c1 in registers); rows >= `rows` skipped.
+#pragma GCC unroll 12
+  for (int r = 0; r < kMR; ++r) {
+    if (r >= rows) break;
     const __m512 bv = _mm512_set1_ps(bias[r]);
     __m512 v0 = _mm512_add_ps(c0[r], bv), v1 = _mm512_add_ps(c1[r], bv);
     if (act == Activation::ReLU) {
@@ -180,6 +184,101 @@ inline void micro_kernel(int K, const float* A, const float* B, std::ptrdiff_t l
   }
 }
 #endif
+
+#if defined(__AVX512F__)
+/// As micro_kernel, with B's row k at base + off[k] (unaligned; lanes past ncols are not read).
+inline void micro_kernel_offsets(int K, const float* A, const float* base, const int* off, const float* bias, int rows,
+                                 int ncols, float* y, std::ptrdiff_t ldy, Activation act) {
+  __m512 c0[kMR], c1[kMR];
+#pragma GCC unroll 12
+  for (int r = 0; r < kMR; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
+  const __mmask16 m0 = ncols >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << ncols) - 1);
+  const __mmask16 m1 = ncols >= 32 ? __mmask16(0xFFFF) : ncols <= 16 ? __mmask16(0) : __mmask16((1u << (ncols - 16)) - 1);
+  for (int k = 0; k < K; ++k) {
+    const float* b = base + off[k];
+    const __m512 b0 = _mm512_maskz_loadu_ps(m0, b);
+    const __m512 b1 = _mm512_maskz_loadu_ps(m1, b + 16);
+    const float* a = A + static_cast<std::ptrdiff_t>(k) * kMR;
+#pragma GCC unroll 12
+    for (int r = 0; r < kMR; ++r) {
+      const __m512 av = _mm512_set1_ps(a[r]);
+      c0[r] = _mm512_fmadd_ps(av, b0, c0[r]);
+      c1[r] = _mm512_fmadd_ps(av, b1, c1[r]);
+    }
+  }
+  const __m512 zero = _mm512_setzero_ps();
+  // Unrolled over all kMR rows (constant indices keep c0/c1 in registers); rows >= `rows` skipped.
+#pragma GCC unroll 12
+  for (int r = 0; r < kMR; ++r) {
+    if (r >= rows) break;
+    const __m512 bv = _mm512_set1_ps(bias[r]);
+    __m512 v0 = _mm512_add_ps(c0[r], bv), v1 = _mm512_add_ps(c1[r], bv);
+    if (act == Activation::ReLU) {
+      v0 = _mm512_max_ps(v0, zero);
+      v1 = _mm512_max_ps(v1, zero);
+    }
+    float* out = y + r * ldy;
+    _mm512_mask_storeu_ps(out, m0, v0);
+    _mm512_mask_storeu_ps(out + 16, m1, v1);
+    if (act == Activation::Tanh || act == Activation::Sigmoid) apply_activation(act, out, ncols);
+  }
+}
+#endif
+
+/// A zero-bordered copy of a convolution input, kept between calls (the border is written once per
+/// shape), so that a stride-1 convolution can read its im2col rows in place. Layout [Hp][C][Wp]
+/// (row-interleaved): the rows one output row needs, across all channels, are a few contiguous
+/// blocks rather than C * kh scattered pages.
+struct PaddedInput {
+  int c = 0, h = 0, w = 0, ph = 0, pw = 0;
+  FloatBuffer data;
+  int hp() const { return h + 2 * ph; }
+  int wp() const { return w + 2 * pw; }
+  float* at(int yp, int ci) { return data.data() + (static_cast<std::ptrdiff_t>(yp) * c + ci) * wp(); }
+  void assign(const Tensor& x, int pad_h, int pad_w) {
+    if (x.channels() != c || x.height() != h || x.width() != w || pad_h != ph || pad_w != pw) {
+      c = x.channels(), h = x.height(), w = x.width(), ph = pad_h, pw = pad_w;
+      data.assign(static_cast<std::size_t>(c) * hp() * wp() + 2 * kNR, 0.0f);  // slack: loads past the end
+    }
+#pragma omp parallel for schedule(static)
+    for (int y = 0; y < h; ++y)
+      for (int ci = 0; ci < c; ++ci)
+        std::memcpy(at(y + ph, ci) + pw, x.channel(ci) + static_cast<std::ptrdiff_t>(y) * w, sizeof(float) * w);
+  }
+};
+
+/// Stride-1 convolution reading a PaddedInput in place (no packing): output row oy, columns
+/// [ox, ox + kNR) of channel m accumulate W[m, k] * xp[ci, oy + ky, ox + kx : ...] over k = (ci, ky, kx).
+/// Panels follow the output rows (ceil(Wo / kNR) per row). `offsets` caches the per-k offsets.
+inline void direct_conv(const ConvGeometry& g, const PackedWeights& w, const float* bias, const PaddedInput& xp,
+                        Tensor& y, Activation act, std::vector<int>& offsets) {
+#if defined(__AVX512F__)
+  const int Ho = y.height(), Wo = y.width(), M = w.M, K = w.K, Wp = xp.wp();
+  const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(xp.c) * Wp;  // one padded row of all channels
+  offsets.resize(K);
+  for (int ci = 0, k = 0; ci < g.in; ++ci)
+    for (int ky = 0; ky < g.kh; ++ky)
+      for (int kx = 0; kx < g.kw; ++kx, ++k)
+        offsets[k] = static_cast<int>((ky + xp.ph - g.pad_h) * row + ci * Wp + (kx + xp.pw - g.pad_w));
+  const int per_row = (Wo + kNR - 1) / kNR;
+  const std::ptrdiff_t ldy = static_cast<std::ptrdiff_t>(Ho) * Wo;
+#pragma omp parallel for schedule(static)
+  for (int p = 0; p < Ho * per_row; ++p) {
+    const int oy = p / per_row, ox = (p % per_row) * kNR;
+    const int ncols = std::min(kNR, Wo - ox);
+    const float* base = xp.data.data() + static_cast<std::ptrdiff_t>(oy) * row + ox;
+    for (int mp = 0; mp * kMR < M; ++mp) {
+      const int rows = std::min(kMR, M - mp * kMR);
+      micro_kernel_offsets(K, w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR, base, offsets.data(),
+                           bias + mp * kMR, rows, ncols,
+                           y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * ldy + static_cast<std::ptrdiff_t>(oy) * Wo + ox,
+                           ldy, act);
+    }
+  }
+#else
+  (void)g, (void)w, (void)bias, (void)xp, (void)y, (void)act, (void)offsets;
+#endif
+}
 
 /// y = act(W * im2col(x) + bias), y already shaped [M, Ho, Wo]. `scratch` grows to hold one
 /// [K][kNR] column block per thread.

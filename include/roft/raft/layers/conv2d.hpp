@@ -109,7 +109,13 @@ class Conv2d {
         stale_ = false;
       }
       const internal::ConvGeometry g{spec_.in, spec_.kh, spec_.kw, spec_.stride, spec_.pad_h, spec_.pad_w};
-      internal::packed_conv(g, packed_, bias_.data(), x, y, act, scratch);
+      if (spec_.stride == 1 && !is_pointwise()) {
+        // Copy into a zero-bordered buffer once, then read the im2col rows in place.
+        padded_.assign(x, spec_.pad_h, spec_.pad_w);
+        internal::direct_conv(g, packed_, bias_.data(), padded_, y, act, offsets_);
+      } else {
+        internal::packed_conv(g, packed_, bias_.data(), x, y, act, scratch);
+      }
       return;
     }
     const Eigen::Index n = static_cast<Eigen::Index>(Ho) * Wo;
@@ -151,6 +157,8 @@ class Conv2d {
   Eigen::VectorXf bias_;
   mutable internal::PackedWeights packed_;
   mutable bool stale_ = true;
+  mutable internal::PaddedInput padded_;
+  mutable std::vector<int> offsets_;
 };
 
 }  // namespace roft::raft
