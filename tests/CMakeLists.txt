@@ -34,6 +34,16 @@ roft_test(test_core core/test_tensor.cpp)
 add_test(NAME core COMMAND test_core)
 roft_test(test_raft raft/test_raft_small.cpp raft/test_raft_large.cpp raft/test_weights.cpp raft/test_layers.cpp)
 add_test(NAME raft.layers COMMAND test_raft --test-suite=raft_layers)
+# The same RAFT suites built for AVX2 (no AVX-512): the portable im2col + Eigen GEMM kernels.
+add_executable(test_raft_portable raft/test_raft_small.cpp raft/test_layers.cpp $<TARGET_OBJECTS:roft_test_main>)
+target_link_libraries(test_raft_portable PRIVATE roft::roft doctest::doctest)
+target_compile_options(test_raft_portable PRIVATE -march=x86-64-v3 -Wno-maybe-uninitialized -Wno-restrict)
+target_compile_definitions(test_raft_portable PRIVATE
+  ROFT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights"
+  ROFT_GENERATED_DIR="${ROFT_GENERATED_DIR}")
+add_test(NAME raft.portable_kernels COMMAND test_raft_portable --test-suite=raft_small,raft_layers)
+
 roft_test(test_io io/test_safetensors.cpp io/test_flo.cpp)
 add_test(NAME io COMMAND test_io)
 add_test(NAME raft.small COMMAND test_raft --test-suite=raft_small)
