@@ -19,6 +19,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(nanoflann REQUIRED)
 
 # --- the library: header-only -------------------------------------------------------------------
 add_library(roft INTERFACE)
@@ -27,7 +28,7 @@ target_include_directories(roft INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(roft INTERFACE cxx_std_20)
-target_link_libraries(roft INTERFACE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json
+target_link_libraries(roft INTERFACE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json nanoflann::nanoflann
                       opencv_core opencv_imgproc opencv_imgcodecs)
 
 # Flags for roft's own binaries (users choose their own). GCC 12 reports false

@@ -32,8 +32,10 @@ endfunction()
 
 roft_test(test_core core/test_tensor.cpp)
 add_test(NAME core COMMAND test_core)
-roft_test(test_raft raft/test_raft_small.cpp raft/test_raft_large.cpp raft/test_weights.cpp raft/test_layers.cpp)
+roft_test(test_raft raft/test_raft_small.cpp raft/test_raft_large.cpp raft/test_weights.cpp raft/test_layers.cpp
+          raft/test_video.cpp)
 add_test(NAME raft.layers COMMAND test_raft --test-suite=raft_layers)
+add_test(NAME raft.video COMMAND test_raft --test-suite=raft_video)
 # The same RAFT suites built for AVX2 (no AVX-512): the portable im2col + Eigen GEMM kernels.
 add_executable(test_raft_portable raft/test_raft_small.cpp raft/test_layers.cpp $<TARGET_OBJECTS:roft_test_main>)
 target_link_libraries(test_raft_portable PRIVATE roft::roft doctest::doctest)

@@ -44,6 +44,19 @@ inline Tensor to_rgb(const Tensor& t) {
   return rgb;
 }
 
+/// `t` resized to h x w per channel with OpenCV's area interpolation (INTER_AREA: the mean over each
+/// output pixel's footprint when shrinking).
+inline Tensor resize_area(const Tensor& t, int h, int w) {
+  require(h > 0 && w > 0, "resize_area: target size must be positive");
+  Tensor out(t.channels(), h, w);
+  for (int c = 0; c < t.channels(); ++c) {
+    const cv::Mat src(t.height(), t.width(), CV_32F, const_cast<float*>(t.channel(c)));
+    cv::Mat dst(h, w, CV_32F, out.channel(c));
+    cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
+  }
+  return out;
+}
+
 /// Reads an image file as 8-bit grayscale (`gray`) or colour (RGB); throws roft::Error naming the
 /// file if it is missing or cannot be decoded.
 inline Tensor read_image(const std::string& path, bool gray = false) {

@@ -91,23 +91,46 @@ class Raft {
   }
   FlowResult compute(const Tensor& image1, const Tensor& image2, const RaftOptions& options,
                      const Tensor* flow_init = nullptr) {
-    const int iters = options.iters;
     require(image1.same_shape(image2), "Raft: images have different shapes " + image1.shape_string() + " and " +
                                            image2.shape_string());
-    require(image1.channels() == 1 || image1.channels() == 3,
-            "Raft: images have " + std::to_string(image1.channels()) + " channels, expected 1 or 3");
-    require(iters >= 1, "Raft: iterations must be >= 1, got " + std::to_string(iters));
-    const InputPadder padder(image1.height(), image1.width(), options.pad_mode);
-    padder.pad(image2, padded_);
-    normalize(padded_, image_);
-    encode_features(image_, fmap2_);
-    padder.pad(image1, padded_);
-    normalize(padded_, image_);
-    encode_features(image_, fmap1_);
-    encode_context(image_, net_, inp_);
-    corr_.build(fmap1_, fmap2_);
+    encode_frame(image2, frame2_, false, options.pad_mode);
+    encode_frame(image1, frame1_, true, options.pad_mode);
+    return compute_from(frame1_, frame2_, options, flow_init);
+  }
 
-    const int h = fmap1_.height(), w = fmap1_.width();
+  /// One image's encoder outputs, reusable across image pairs (a video encodes each frame once).
+  struct Frame {
+    Tensor fmap;      ///< feature map [feature_dim, Hp/8, Wp/8]
+    Tensor net, inp;  ///< context (hidden state init, context features); empty unless encoded with context
+    InputPadder padder{0, 0};
+    int height = 0, width = 0;
+  };
+
+  /// Pads, normalises and encodes `image` ([1 or 3, H, W], 0..255): features, and the context too if
+  /// `with_context` (needed when the frame is the first of a pair).
+  void encode_frame(const Tensor& image, Frame& f, bool with_context, PadMode pad_mode = PadMode::Sintel) {
+    require(image.channels() == 1 || image.channels() == 3,
+            "Raft: images have " + std::to_string(image.channels()) + " channels, expected 1 or 3");
+    f.padder = InputPadder(image.height(), image.width(), pad_mode);
+    f.height = image.height();
+    f.width = image.width();
+    f.padder.pad(image, padded_);
+    normalize(padded_, image_);
+    encode_features(image_, f.fmap);
+    if (with_context) encode_context(image_, f.net, f.inp);
+  }
+
+  /// Flow from frame `a` (encoded with context) to frame `b`: correlation, refinement, upsampling.
+  FlowResult compute_from(const Frame& a, const Frame& b, const RaftOptions& options, const Tensor* flow_init = nullptr) {
+    const int iters = options.iters;
+    require(iters >= 1, "Raft: iterations must be >= 1, got " + std::to_string(iters));
+    require(a.fmap.same_shape(b.fmap) && a.height == b.height && a.width == b.width,
+            "Raft: frames of different sizes " + std::to_string(a.width) + "x" + std::to_string(a.height) + " and " +
+                std::to_string(b.width) + "x" + std::to_string(b.height));
+    require(a.net.channels() == Config::hidden_dim, "Raft: the first frame of a pair needs its context (encode_frame with_context)");
+    corr_.build(a.fmap, b.fmap);
+    net_ = a.net;
+    const int h = a.fmap.height(), w = a.fmap.width();
     coords_grid(h, w, coords0_);
     coords1_ = coords0_;
     if (flow_init) {
@@ -121,19 +144,19 @@ class Raft {
       flow_.ensure(2, h, w);
       flow_.array() = coords1_.array() - coords0_.array();
       const bool last = it + 1 == iters;
-      update_.step(net_, inp_, corr_feat_, flow_, delta_, (Config::convex_upsampling && last) ? &mask_ : nullptr);
+      update_.step(net_, a.inp, corr_feat_, flow_, delta_, (Config::convex_upsampling && last) ? &mask_ : nullptr);
       coords1_.array() += delta_.array();
     }
     FlowResult out;
-    out.padder = padder;
-    out.height = image1.height();
-    out.width = image1.width();
+    out.padder = a.padder;
+    out.height = a.height;
+    out.width = a.width;
     out.flow_low.ensure(2, h, w);
     out.flow_low.array() = coords1_.array() - coords0_.array();
     if constexpr (Config::convex_upsampling) out.up_mask = mask_;
     if (options.dense) {
       upsample(out.flow_low, Config::convex_upsampling ? &mask_ : nullptr, flow_up_);
-      padder.unpad(flow_up_, out.flow);
+      a.padder.unpad(flow_up_, out.flow);
     }
     return out;
   }
@@ -195,8 +218,8 @@ class Raft {
   Encoder<typename Config::Block> fnet_, cnet_;
   Corr corr_;
   UpdateBlock<Config> update_;
-  Tensor padded_, image_, fmap1_, fmap2_, cnet_out_, net_, inp_, coords0_, coords1_, flow_, corr_feat_, delta_,
-      mask_, flow_up_;
+  Frame frame1_, frame2_;
+  Tensor padded_, image_, cnet_out_, net_, coords0_, coords1_, flow_, corr_feat_, delta_, mask_, flow_up_;
 };
 
 using RaftSmall = Raft<RaftSmallConfig>;
