@@ -5,3 +5,8 @@ target_link_libraries(bench_raft PRIVATE roft::roft roft_build_flags benchmark::
 target_compile_definitions(bench_raft PRIVATE ROFT_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
                                               ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights"
                                               ROFT_GENERATED_DIR="${PROJECT_BINARY_DIR}/tests/generated")
+
+add_executable(realtime_modes realtime_modes.cpp)
+target_link_libraries(realtime_modes PRIVATE roft::roft roft_build_flags)
+target_compile_definitions(realtime_modes PRIVATE ROFT_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+                                                  ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
