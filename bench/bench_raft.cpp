@@ -173,6 +173,40 @@ void SparseQuery150(benchmark::State& state) {
   state.SetLabel(convex ? "convex (large)" : "bilinear (small)");
 }
 BENCHMARK(SparseQuery150)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->UseRealTime();
+// Every convolution shape of RAFT-small's and RAFT-large's update block (at 480x752's 1/8
+// resolution, 60x94) and of their encoders' stems (240x376 output), random weights.
+// Args: in, out, kh, kw, stride, input height, input width. GFLOP/s is 2 * MACs / time.
+void ConvShape(benchmark::State& state) {
+  const int in = static_cast<int>(state.range(0)), out = static_cast<int>(state.range(1));
+  const int kh = static_cast<int>(state.range(2)), kw = static_cast<int>(state.range(3));
+  const int stride = static_cast<int>(state.range(4)), h = static_cast<int>(state.range(5)), w = static_cast<int>(state.range(6));
+  raft::Conv2d conv(raft::ConvSpec::same(in, out, kh, kw, stride));
+  std::mt19937 rng(4);
+  std::normal_distribution<float> n(0.0f, 0.1f);
+  for (Eigen::Index i = 0; i < conv.weight().size(); ++i) conv.weight().data()[i] = n(rng);
+  Tensor x(in, h, w), y;
+  for (std::size_t i = 0; i < x.size(); ++i) x.data()[i] = n(rng);
+  raft::Scratch scratch;
+  conv.forward(x, y, scratch);
+  for (auto _ : state) conv.forward(x, y, scratch);
+  const double macs = static_cast<double>(out) * in * kh * kw * y.plane();
+  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * macs * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["ceiling%"] = benchmark::Counter(2.0 * macs * 1e-9 / 395.0 * 100.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(ConvShape)
+    ->ArgNames({"in", "out", "kh", "kw", "s", "h", "w"})
+    // RAFT-small update block
+    ->Args({196, 96, 1, 1, 1, 60, 94})->Args({2, 64, 7, 7, 1, 60, 94})->Args({64, 32, 3, 3, 1, 60, 94})
+    ->Args({128, 80, 3, 3, 1, 60, 94})->Args({242, 192, 3, 3, 1, 60, 94})->Args({242, 96, 3, 3, 1, 60, 94})
+    ->Args({96, 128, 3, 3, 1, 60, 94})->Args({128, 2, 3, 3, 1, 60, 94})
+    // RAFT-large update block
+    ->Args({324, 256, 1, 1, 1, 60, 94})->Args({256, 192, 3, 3, 1, 60, 94})->Args({2, 128, 7, 7, 1, 60, 94})
+    ->Args({128, 64, 3, 3, 1, 60, 94})->Args({256, 126, 3, 3, 1, 60, 94})->Args({384, 256, 1, 5, 1, 60, 94})
+    ->Args({384, 128, 1, 5, 1, 60, 94})->Args({384, 256, 5, 1, 1, 60, 94})->Args({128, 256, 3, 3, 1, 60, 94})
+    ->Args({256, 2, 3, 3, 1, 60, 94})->Args({256, 576, 1, 1, 1, 60, 94})
+    // encoder stems (7x7 / 2 on the 480x752 image) and a large-encoder 3x3 at 1/2 resolution
+    ->Args({3, 32, 7, 7, 2, 480, 752})->Args({3, 64, 7, 7, 2, 480, 752})->Args({64, 64, 3, 3, 1, 240, 376})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 }  // namespace
 
 BENCHMARK_MAIN();
