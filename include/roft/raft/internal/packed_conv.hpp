@@ -187,39 +187,43 @@ inline void micro_kernel(int K, const float* A, const float* B, std::ptrdiff_t l
 
 #if defined(__AVX512F__)
 /// As micro_kernel, with B's row k at base + off[k] (unaligned; lanes past ncols are not read).
+/// kNV = 2: 32 columns (24 accumulators); kNV = 1: up to 16 columns, for the narrow tail panel of a
+/// row (half the work instead of masked-off lanes).
+template <int kNV>
 inline void micro_kernel_offsets(int K, const float* A, const float* base, const int* off, const float* bias, int rows,
                                  int ncols, float* y, std::ptrdiff_t ldy, Activation act) {
-  __m512 c0[kMR], c1[kMR];
+  __m512 c[kNV][kMR];
 #pragma GCC unroll 12
-  for (int r = 0; r < kMR; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
-  const __mmask16 m0 = ncols >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << ncols) - 1);
-  const __mmask16 m1 = ncols >= 32 ? __mmask16(0xFFFF) : ncols <= 16 ? __mmask16(0) : __mmask16((1u << (ncols - 16)) - 1);
+  for (int r = 0; r < kMR; ++r)
+    for (int v = 0; v < kNV; ++v) c[v][r] = _mm512_setzero_ps();
+  __mmask16 m[kNV];
+  for (int v = 0; v < kNV; ++v) {
+    const int n = std::clamp(ncols - 16 * v, 0, 16);
+    m[v] = static_cast<__mmask16>((1u << n) - 1);
+  }
   for (int k = 0; k < K; ++k) {
     const float* b = base + off[k];
-    const __m512 b0 = _mm512_maskz_loadu_ps(m0, b);
-    const __m512 b1 = _mm512_maskz_loadu_ps(m1, b + 16);
+    __m512 bv[kNV];
+    for (int v = 0; v < kNV; ++v) bv[v] = _mm512_maskz_loadu_ps(m[v], b + 16 * v);
     const float* a = A + static_cast<std::ptrdiff_t>(k) * kMR;
 #pragma GCC unroll 12
     for (int r = 0; r < kMR; ++r) {
       const __m512 av = _mm512_set1_ps(a[r]);
-      c0[r] = _mm512_fmadd_ps(av, b0, c0[r]);
-      c1[r] = _mm512_fmadd_ps(av, b1, c1[r]);
+      for (int v = 0; v < kNV; ++v) c[v][r] = _mm512_fmadd_ps(av, bv[v], c[v][r]);
     }
   }
   const __m512 zero = _mm512_setzero_ps();
-  // Unrolled over all kMR rows (constant indices keep c0/c1 in registers); rows >= `rows` skipped.
+  // Unrolled over all kMR rows (constant indices keep the accumulators in registers).
 #pragma GCC unroll 12
   for (int r = 0; r < kMR; ++r) {
     if (r >= rows) break;
-    const __m512 bv = _mm512_set1_ps(bias[r]);
-    __m512 v0 = _mm512_add_ps(c0[r], bv), v1 = _mm512_add_ps(c1[r], bv);
-    if (act == Activation::ReLU) {
-      v0 = _mm512_max_ps(v0, zero);
-      v1 = _mm512_max_ps(v1, zero);
-    }
+    const __m512 bias_r = _mm512_set1_ps(bias[r]);
     float* out = y + r * ldy;
-    _mm512_mask_storeu_ps(out, m0, v0);
-    _mm512_mask_storeu_ps(out + 16, m1, v1);
+    for (int v = 0; v < kNV; ++v) {
+      __m512 x = _mm512_add_ps(c[v][r], bias_r);
+      if (act == Activation::ReLU) x = _mm512_max_ps(x, zero);
+      _mm512_mask_storeu_ps(out + 16 * v, m[v], x);
+    }
     if (act == Activation::Tanh || act == Activation::Sigmoid) apply_activation(act, out, ncols);
   }
 }
@@ -269,10 +273,12 @@ inline void direct_conv(const ConvGeometry& g, const PackedWeights& w, const flo
     const float* base = xp.data.data() + static_cast<std::ptrdiff_t>(oy) * row + ox;
     for (int mp = 0; mp * kMR < M; ++mp) {
       const int rows = std::min(kMR, M - mp * kMR);
-      micro_kernel_offsets(K, w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR, base, offsets.data(),
-                           bias + mp * kMR, rows, ncols,
-                           y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * ldy + static_cast<std::ptrdiff_t>(oy) * Wo + ox,
-                           ldy, act);
+      const float* A = w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR;
+      float* out = y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * ldy + static_cast<std::ptrdiff_t>(oy) * Wo + ox;
+      if (ncols > 16)
+        micro_kernel_offsets<2>(K, A, base, offsets.data(), bias + mp * kMR, rows, ncols, out, ldy, act);
+      else
+        micro_kernel_offsets<1>(K, A, base, offsets.data(), bias + mp * kMR, rows, ncols, out, ldy, act);
     }
   }
 #else
