@@ -7,7 +7,9 @@
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
+#include <memory>
 #include <random>
+#include <string>
 
 #include "roft/io/image.hpp"
 #include "roft/raft.hpp"
@@ -45,7 +47,16 @@ BENCHMARK(RaftSmallEuRoC)->Arg(12)->Arg(4)->Unit(benchmark::kMillisecond)->UseRe
 // RAFT-large with random weights (no pretrained RAFT-large here; timing does not depend on values),
 // written once by weights_tools/make_reference.py large into build/tests/generated.
 void RaftLargeEuRoC(benchmark::State& state) {
-  static raft::RaftLarge m(ROFT_GENERATED_DIR "/raft_large_random_torchvision.safetensors");
+  static std::unique_ptr<raft::RaftLarge> model;
+  if (!model) {
+    try {
+      model = std::make_unique<raft::RaftLarge>(ROFT_GENERATED_DIR "/raft_large_random_torchvision.safetensors");
+    } catch (const Error& e) {
+      state.SkipWithError((std::string(e.what()) + " (run ctest first: weights_tools.make_large_reference writes it)").c_str());
+      return;
+    }
+  }
+  raft::RaftLarge& m = *model;
   const Pair& p = euroc();
   m.compute(p.a, p.b, 12);
   for (auto _ : state) {
