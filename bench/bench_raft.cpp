@@ -91,11 +91,12 @@ void CorrBuild(benchmark::State& state) {
 template <class Corr>
 void CorrLookup(benchmark::State& state) {
   const int r = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1)), w = static_cast<int>(state.range(2));
+  const int levels = state.range(3) > 0 ? static_cast<int>(state.range(3)) : 4;
   Tensor f1(128, h, w), f2(128, h, w), coords, out;
   std::mt19937 rng(3);
   std::normal_distribution<float> n(0.0f, 1.0f);
   for (std::size_t i = 0; i < f1.size(); ++i) f1.data()[i] = n(rng), f2.data()[i] = n(rng);
-  Corr corr(4, r);
+  Corr corr(levels, r);
   corr.build(f1, f2);
   raft::RaftSmall::coords_grid(h, w, coords);
   for (std::size_t i = 0; i < coords.size(); ++i) coords.data()[i] += 2.0f * n(rng);
@@ -108,6 +109,14 @@ BENCHMARK(CorrBuild<raft::AllPairsCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillis
 BENCHMARK(CorrBuild<raft::OnDemandCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond);
 BENCHMARK(CorrLookup<raft::AllPairsCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond);
 BENCHMARK(CorrLookup<raft::OnDemandCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond);
+// Per pyramid level: lookups with 1, 2, 3 and 4 levels (each level's cost is the difference).
+#define ROFT_LEVEL_ARGS(r, h, w) ->Args({r, h, w, 1})->Args({r, h, w, 2})->Args({r, h, w, 3})->Args({r, h, w, 4})
+BENCHMARK(CorrLookup<raft::AllPairsCorr>)
+    ->Name("CorrLookupLevels<AllPairs>") ROFT_LEVEL_ARGS(3, 60, 94) ROFT_LEVEL_ARGS(4, 60, 94) ROFT_LEVEL_ARGS(3, 30, 47)
+        ROFT_LEVEL_ARGS(4, 30, 47)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(CorrLookup<raft::OnDemandCorr>)
+    ->Name("CorrLookupLevels<OnDemand>") ROFT_LEVEL_ARGS(3, 60, 94) ROFT_LEVEL_ARGS(4, 60, 94) ROFT_LEVEL_ARGS(3, 30, 47)
+        ROFT_LEVEL_ARGS(4, 30, 47)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 void RaftSmallOnDemandEuRoC(benchmark::State& state) {
   static raft::RaftSmallOnDemand m(ROFT_WEIGHTS_DIR "/raft-small.safetensors");
