@@ -134,77 +134,39 @@ inline void pack_cols(const ConvGeometry& g, const Tensor& x, int Ho, int Wo, in
 }
 
 #if defined(__AVX512F__)
-/// acc[r] += A[k][r] * B[k][0:32] over k, for kMR rows; then y rows = act(acc + bias).
-/// B is [K][ldb] with the kNR columns at B[k * ldb]; `direct` means B is the caller's unpacked
-/// matrix (any alignment; lanes past ncols are not read).
-template <bool direct>
-inline void micro_kernel(int K, const float* A, const float* B, std::ptrdiff_t ldb, const float* bias, int rows,
-                         int ncols, float* y, std::ptrdiff_t ldy, Activation act) {
-  __m512 c0[kMR], c1[kMR];
-#pragma GCC unroll 12
-  for (int r = 0; r < kMR; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
-  const __mmask16 m0 = ncols >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << ncols) - 1);
-  const __mmask16 m1 = ncols >= 32 ? __mmask16(0xFFFF) : ncols <= 16 ? __mmask16(0) : __mmask16((1u << (ncols - 16)) - 1);
-  for (int k = 0; k < K; ++k) {
-    const float* b = B + static_cast<std::ptrdiff_t>(k) * ldb;
-    __m512 b0, b1;
-    if constexpr (direct) {
-      // The input rows are K separate streams; prefetch the next panel's part of this one.
-      _mm_prefetch(reinterpret_cast<const char*>(b + 4 * kNR), _MM_HINT_T0);
-      _mm_prefetch(reinterpret_cast<const char*>(b + 4 * kNR + 16), _MM_HINT_T0);
-      b0 = _mm512_maskz_loadu_ps(m0, b);
-      b1 = _mm512_maskz_loadu_ps(m1, b + 16);
-    } else {
-      b0 = _mm512_load_ps(b);
-      b1 = _mm512_load_ps(b + 16);
-    }
-    const float* a = A + static_cast<std::ptrdiff_t>(k) * kMR;
-#pragma GCC unroll 12
-    for (int r = 0; r < kMR; ++r) {
-      const __m512 av = _mm512_set1_ps(a[r]);
-      c0[r] = _mm512_fmadd_ps(av, b0, c0[r]);
-      c1[r] = _mm512_fmadd_ps(av, b1, c1[r]);
-    }
-  }
-  const __m512 zero = _mm512_setzero_ps();
-  // Unrolled over all kMR rows (constant indices keep c0/c1 in registers); rows >= `rows` skipped.
-#pragma GCC unroll 12
-  for (int r = 0; r < kMR; ++r) {
-    if (r >= rows) break;
-    const __m512 bv = _mm512_set1_ps(bias[r]);
-    __m512 v0 = _mm512_add_ps(c0[r], bv), v1 = _mm512_add_ps(c1[r], bv);
-    if (act == Activation::ReLU) {
-      v0 = _mm512_max_ps(v0, zero);
-      v1 = _mm512_max_ps(v1, zero);
-    }
-    float* out = y + r * ldy;
-    _mm512_mask_storeu_ps(out, m0, v0);
-    _mm512_mask_storeu_ps(out + 16, m1, v1);
-    if (act == Activation::Tanh || act == Activation::Sigmoid) apply_activation(act, out, ncols);
-  }
-}
-#endif
+/// Where the micro-kernel finds row k of its right-hand block B.
+enum class BRows {
+  Packed,   ///< B + k * kNR: a packed block (aligned, zero past ncols)
+  Strided,  ///< B + k * ldb: the caller's matrix rows (unaligned; prefetched, as K separate streams)
+  Offsets,  ///< B + off[k]: rows of a padded input (unaligned)
+};
 
-#if defined(__AVX512F__)
-/// As micro_kernel, with B's row k at base + off[k] (unaligned; lanes past ncols are not read).
-/// kNV = 2: 32 columns (24 accumulators); kNV = 1: up to 16 columns, for the narrow tail panel of a
-/// row (half the work instead of masked-off lanes).
-template <int kNV>
-inline void micro_kernel_offsets(int K, const float* A, const float* base, const int* off, const float* bias, int rows,
-                                 int ncols, float* y, std::ptrdiff_t ldy, Activation act) {
+/// acc[r] += A[k][r] * B_k[0 : 16 kNV] over k, for kMR rows of A; then rows [0, rows) of y =
+/// act(acc + bias), columns [0, ncols). kNV = 2: 32 columns (24 accumulators); kNV = 1: up to 16
+/// columns (narrow tail panels: half the work instead of masked-off lanes). Lanes past ncols of
+/// unpacked B are never read.
+template <int kNV, BRows kRows>
+inline void micro_kernel(int K, const float* A, const float* B, std::ptrdiff_t ldb, const int* off, const float* bias,
+                         int rows, int ncols, float* y, std::ptrdiff_t ldy, Activation act) {
   __m512 c[kNV][kMR];
 #pragma GCC unroll 12
   for (int r = 0; r < kMR; ++r)
     for (int v = 0; v < kNV; ++v) c[v][r] = _mm512_setzero_ps();
   __mmask16 m[kNV];
-  for (int v = 0; v < kNV; ++v) {
-    const int n = std::clamp(ncols - 16 * v, 0, 16);
-    m[v] = static_cast<__mmask16>((1u << n) - 1);
-  }
+  for (int v = 0; v < kNV; ++v) m[v] = static_cast<__mmask16>((1u << std::clamp(ncols - 16 * v, 0, 16)) - 1);
   for (int k = 0; k < K; ++k) {
-    const float* b = base + off[k];
     __m512 bv[kNV];
-    for (int v = 0; v < kNV; ++v) bv[v] = _mm512_maskz_loadu_ps(m[v], b + 16 * v);
+    if constexpr (kRows == BRows::Packed) {
+      const float* b = B + static_cast<std::ptrdiff_t>(k) * kNR;
+      for (int v = 0; v < kNV; ++v) bv[v] = _mm512_load_ps(b + 16 * v);
+    } else {
+      const float* b = kRows == BRows::Strided ? B + static_cast<std::ptrdiff_t>(k) * ldb : B + off[k];
+      if constexpr (kRows == BRows::Strided) {
+        _mm_prefetch(reinterpret_cast<const char*>(b + 4 * kNR), _MM_HINT_T0);
+        _mm_prefetch(reinterpret_cast<const char*>(b + 4 * kNR + 16), _MM_HINT_T0);
+      }
+      for (int v = 0; v < kNV; ++v) bv[v] = _mm512_maskz_loadu_ps(m[v], b + 16 * v);
+    }
     const float* a = A + static_cast<std::ptrdiff_t>(k) * kMR;
 #pragma GCC unroll 12
     for (int r = 0; r < kMR; ++r) {
@@ -226,6 +188,16 @@ inline void micro_kernel_offsets(int K, const float* A, const float* base, const
     }
     if (act == Activation::Tanh || act == Activation::Sigmoid) apply_activation(act, out, ncols);
   }
+}
+
+/// micro_kernel with the column count chosen at run time (the 16-column kernel for narrow panels).
+template <BRows kRows>
+inline void micro_kernel_any(int K, const float* A, const float* B, std::ptrdiff_t ldb, const int* off,
+                             const float* bias, int rows, int ncols, float* y, std::ptrdiff_t ldy, Activation act) {
+  if (ncols > 16)
+    micro_kernel<2, kRows>(K, A, B, ldb, off, bias, rows, ncols, y, ldy, act);
+  else
+    micro_kernel<1, kRows>(K, A, B, ldb, off, bias, rows, ncols, y, ldy, act);
 }
 #endif
 
@@ -275,10 +247,7 @@ inline void direct_conv(const ConvGeometry& g, const PackedWeights& w, const flo
       const int rows = std::min(kMR, M - mp * kMR);
       const float* A = w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR;
       float* out = y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * ldy + static_cast<std::ptrdiff_t>(oy) * Wo + ox;
-      if (ncols > 16)
-        micro_kernel_offsets<2>(K, A, base, offsets.data(), bias + mp * kMR, rows, ncols, out, ldy, act);
-      else
-        micro_kernel_offsets<1>(K, A, base, offsets.data(), bias + mp * kMR, rows, ncols, out, ldy, act);
+      micro_kernel_any<BRows::Offsets>(K, A, base, 0, offsets.data(), bias + mp * kMR, rows, ncols, out, ldy, act);
     }
   }
 #else
@@ -309,9 +278,9 @@ inline void packed_conv(const ConvGeometry& g, const PackedWeights& w, const flo
       const float* A = w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR;
       float* out = y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * ldy + n0;
       if (pointwise)
-        micro_kernel<true>(K, A, x.data() + n0, N, bias + mp * kMR, rows, ncols, out, ldy, act);
+        micro_kernel_any<BRows::Strided>(K, A, x.data() + n0, N, nullptr, bias + mp * kMR, rows, ncols, out, ldy, act);
       else
-        micro_kernel<false>(K, A, B, kNR, bias + mp * kMR, rows, ncols, out, ldy, act);
+        micro_kernel<2, BRows::Packed>(K, A, B, kNR, nullptr, bias + mp * kMR, rows, ncols, out, ldy, act);
     }
   }
 #else
@@ -344,8 +313,8 @@ inline void packed_gemm_rows(const PackedWeights& w, const float* bias, const Te
       for (int mp = 0; mp < mpanels; ++mp) {
         const int rows = std::min(kMR, M - mp * kMR);
         for (int p = p0; p < p1; ++p)
-          micro_kernel<false>(K, w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR, scratch.data() + block * p,
-                              kNR, bias + mp * kMR, rows, std::min(kNR, N - p * kNR),
+          micro_kernel<2, BRows::Packed>(K, w.data.data() + static_cast<std::ptrdiff_t>(mp) * K * kMR,
+                                         scratch.data() + block * p, kNR, nullptr, bias + mp * kMR, rows, std::min(kNR, N - p * kNR),
                        y.data() + static_cast<std::ptrdiff_t>(mp) * kMR * N + p * kNR, N, act);
       }
     }
