@@ -77,13 +77,20 @@ BENCHMARK(RaftSmallFeatureEncoder)->Unit(benchmark::kMillisecond)->UseRealTime()
 
 // Correlation strategies: build + one lookup (an iteration's worth) on random D=128 features at the
 // 1/8 resolution of 480x752 (60x94) and 240x376 (30x47); radius from the first argument.
+/// Two random D=128 feature maps of h x w, and a normal generator for further use.
+struct RandomFeatures {
+  std::mt19937 rng{3};
+  std::normal_distribution<float> n{0.0f, 1.0f};
+  Tensor f1, f2;
+  RandomFeatures(int h, int w) : f1(128, h, w), f2(128, h, w) {
+    for (std::size_t i = 0; i < f1.size(); ++i) f1.data()[i] = n(rng), f2.data()[i] = n(rng);
+  }
+};
 template <class Corr>
 void CorrBuild(benchmark::State& state) {
   const int r = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1)), w = static_cast<int>(state.range(2));
-  Tensor f1(128, h, w), f2(128, h, w);
-  std::mt19937 rng(3);
-  std::normal_distribution<float> n(0.0f, 1.0f);
-  for (std::size_t i = 0; i < f1.size(); ++i) f1.data()[i] = n(rng), f2.data()[i] = n(rng);
+  RandomFeatures f(h, w);
+  const Tensor &f1 = f.f1, &f2 = f.f2;
   Corr corr(4, r);
   for (auto _ : state) corr.build(f1, f2);
   state.counters["MB"] = static_cast<double>(corr.bytes()) / 1e6;
@@ -91,20 +98,18 @@ void CorrBuild(benchmark::State& state) {
 template <class Corr>
 void CorrLookup(benchmark::State& state) {
   const int r = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1)), w = static_cast<int>(state.range(2));
-  const int levels = state.range(3) > 0 ? static_cast<int>(state.range(3)) : 4;
-  Tensor f1(128, h, w), f2(128, h, w), coords, out;
-  std::mt19937 rng(3);
-  std::normal_distribution<float> n(0.0f, 1.0f);
-  for (std::size_t i = 0; i < f1.size(); ++i) f1.data()[i] = n(rng), f2.data()[i] = n(rng);
+  const int levels = static_cast<int>(state.range(3));
+  RandomFeatures f(h, w);
+  Tensor coords, out;
   Corr corr(levels, r);
-  corr.build(f1, f2);
+  corr.build(f.f1, f.f2);
   raft::RaftSmall::coords_grid(h, w, coords);
-  for (std::size_t i = 0; i < coords.size(); ++i) coords.data()[i] += 2.0f * n(rng);
+  for (std::size_t i = 0; i < coords.size(); ++i) coords.data()[i] += 2.0f * f.n(f.rng);
   for (auto _ : state) corr.lookup(coords, out);
   state.counters["lookups/s"] = benchmark::Counter(static_cast<double>(h) * w, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["MB"] = static_cast<double>(corr.bytes()) / 1e6;
 }
-#define ROFT_CORR_ARGS ->Args({3, 60, 94})->Args({4, 60, 94})->Args({3, 30, 47})->Args({4, 30, 47})->UseRealTime()
+#define ROFT_CORR_ARGS ->Args({3, 60, 94, 4})->Args({4, 60, 94, 4})->Args({3, 30, 47, 4})->Args({4, 30, 47, 4})->UseRealTime()
 BENCHMARK(CorrBuild<raft::AllPairsCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(CorrBuild<raft::OnDemandCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond);
 BENCHMARK(CorrLookup<raft::AllPairsCorr>) ROFT_CORR_ARGS->Unit(benchmark::kMillisecond);

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <concepts>
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "roft/core/error.hpp"
@@ -36,6 +37,27 @@ concept CorrelationPolicy = std::constructible_from<C, int, int> && requires(C c
   { cc.bytes() } -> std::convertible_to<std::size_t>;
 };
 
+namespace internal {
+/// Sizes of the `levels` pyramid levels of an h x w map (each level halves, floor); throws if a
+/// level would be empty. `who` names the caller in the message.
+inline std::vector<std::pair<int, int>> pyramid_dims(int h, int w, int levels, const std::string& who,
+                                                     const std::string& shape) {
+  std::vector<std::pair<int, int>> dims{{h, w}};
+  for (int l = 1; l < levels; ++l) {
+    h /= 2;
+    w /= 2;
+    require(h >= 1 && w >= 1, who + ": feature map " + shape + " too small for " + std::to_string(levels) + " pyramid levels");
+    dims.emplace_back(h, w);
+  }
+  return dims;
+}
+/// Whether a radius-r window centred at (cx, cy) misses an h x w map entirely (or is not finite);
+/// also keeps the float-to-int conversions of the lookups in range.
+inline bool window_outside(float cx, float cy, int h, int w, int r) {
+  return !std::isfinite(cx) || !std::isfinite(cy) || cx < -r - 1.0f || cy < -r - 1.0f || cx > w + r || cy > h + r;
+}
+}  // namespace internal
+
 class AllPairsCorr {
  public:
   AllPairsCorr(int levels, int radius) : levels_(levels), radius_(radius) {
@@ -53,12 +75,11 @@ class AllPairsCorr {
                                    " differ");
     h1_ = f1.height();
     w1_ = f1.width();
+    dims_ = internal::pyramid_dims(f2.height(), f2.width(), levels_, "AllPairsCorr", f1.shape_string());
     pyramid_.resize(levels_);
-    dims_.resize(levels_);
     const Eigen::Index n = f1.plane();
     const float inv_sqrt_d = 1.0f / std::sqrt(static_cast<float>(f1.channels()));
     pyramid_[0].ensure(static_cast<int>(n), f2.height(), f2.width());
-    dims_[0] = {f2.height(), f2.width()};
     if constexpr (internal::kHavePackedConv) {
       // Level 0 is a 1x1 convolution of f2 whose weight rows are f1's pixels / sqrt(D).
       a_ = f1.matrix().transpose() * inv_sqrt_d;
@@ -70,11 +91,8 @@ class AllPairsCorr {
       pyramid_[0].matrix() *= inv_sqrt_d;
     }
     for (int l = 1; l < levels_; ++l) {
-      const auto [ph, pw] = dims_[l - 1];
-      const int h = ph / 2, w = pw / 2;
-      require(h >= 1 && w >= 1, "AllPairsCorr: feature map " + f1.shape_string() + " too small for " +
-                                    std::to_string(levels_) + " pyramid levels");
-      dims_[l] = {h, w};
+      const int pw = dims_[l - 1].second;
+      const auto [h, w] = dims_[l];
       pyramid_[l].ensure(static_cast<int>(n), h, w);
       const Tensor& src = pyramid_[l - 1];
       Tensor& dst = pyramid_[l];
@@ -111,9 +129,7 @@ class AllPairsCorr {
         const float scale = 1.0f / static_cast<float>(1 << l);
         const float cx = cx0[p] * scale, cy = cy0[p] * scale;
         float* o = out.data() + static_cast<Eigen::Index>(l) * k * k * n + p;
-        const bool finite = std::isfinite(cx) && std::isfinite(cy);
-        // Whole window outside the map (or non-finite): zeros, and no float-to-int overflow below.
-        if (!finite || cx < -radius_ - 1.0f || cy < -radius_ - 1.0f || cx > w + radius_ || cy > h + radius_) {
+        if (internal::window_outside(cx, cy, h, w, radius_)) {
           for (int c = 0; c < k * k; ++c) o[c * n] = 0.0f;
           continue;
         }

@@ -15,6 +15,7 @@
 
 #include "roft/core/error.hpp"
 #include "roft/core/tensor.hpp"
+#include "roft/raft/corr.hpp"
 
 namespace roft::raft {
 
@@ -37,16 +38,12 @@ class OnDemandCorr {
     h1_ = f1.height();
     w1_ = f1.width();
     f1_ = f1.matrix().transpose();
+    dims_ = internal::pyramid_dims(f2.height(), f2.width(), levels_, "OnDemandCorr", f1.shape_string());
     levels2_.resize(levels_);
-    dims_.resize(levels_);
     levels2_[0] = f2.matrix().transpose();
-    dims_[0] = {f2.height(), f2.width()};
     for (int l = 1; l < levels_; ++l) {
-      const auto [ph, pw] = dims_[l - 1];
-      const int h = ph / 2, w = pw / 2;
-      require(h >= 1 && w >= 1, "OnDemandCorr: feature map " + f1.shape_string() + " too small for " +
-                                    std::to_string(levels_) + " pyramid levels");
-      dims_[l] = {h, w};
+      const int pw = dims_[l - 1].second;
+      const auto [h, w] = dims_[l];
       const RowMatrixXf& src = levels2_[l - 1];
       RowMatrixXf& dst = levels2_[l];
       dst.resize(static_cast<Eigen::Index>(h) * w, d_);
@@ -77,8 +74,7 @@ class OnDemandCorr {
         const float scale = 1.0f / static_cast<float>(1 << l);
         const float cx = coords.channel(0)[p] * scale, cy = coords.channel(1)[p] * scale;
         float* o = out.data() + static_cast<Eigen::Index>(l) * k * k * n + p;
-        if (!std::isfinite(cx) || !std::isfinite(cy) || cx < -radius_ - 1.0f || cy < -radius_ - 1.0f ||
-            cx > w + radius_ || cy > h + radius_) {
+        if (internal::window_outside(cx, cy, h, w, radius_)) {
           for (int c = 0; c < k * k; ++c) o[c * n] = 0.0f;
           continue;
         }
