@@ -100,3 +100,9 @@ if(TARGET roft_flow)
   add_test(NAME examples.roft_flow.bad_usage COMMAND sh -c "$<TARGET_FILE:roft_flow> a.png --iters x; echo rc=$?")
   set_tests_properties(examples.roft_flow.bad_usage PROPERTIES PASS_REGULAR_EXPRESSION "--iters expects an integer >= 1, got 'x'.*rc=2")
 endif()
+
+# The benchmark binary runs (a few of its fastest cases; timings are not checked).
+if(TARGET bench_raft)
+  add_test(NAME bench.smoke COMMAND bench_raft "--benchmark_filter=SparseQuery150|DenseUpsampleThenSample/0|CorrBuild<raft::OnDemandCorr>/3/30"
+                                   --benchmark_min_time=0.01)
+endif()
