@@ -198,8 +198,8 @@ void SparseQuery150(benchmark::State& state) {
   state.SetLabel(convex ? "convex (large)" : "bilinear (small)");
 }
 BENCHMARK(SparseQuery150)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->UseRealTime();
-// Every convolution shape of RAFT-small's and RAFT-large's update block (at 480x752's 1/8
-// resolution, 60x94) and of their encoders' stems (240x376 output), random weights.
+// Every convolution shape of RAFT-small's and RAFT-large's update blocks (at 480x752's 1/8
+// resolution, 60x94) and encoders (for a 480x752 image), random weights.
 // Args: in, out, kh, kw, stride, input height, input width. GFLOP/s is 2 * MACs / time.
 void ConvShape(benchmark::State& state) {
   const int in = static_cast<int>(state.range(0)), out = static_cast<int>(state.range(1));
@@ -229,8 +229,19 @@ BENCHMARK(ConvShape)
     ->Args({128, 64, 3, 3, 1, 60, 94})->Args({256, 126, 3, 3, 1, 60, 94})->Args({384, 256, 1, 5, 1, 60, 94})
     ->Args({384, 128, 1, 5, 1, 60, 94})->Args({384, 256, 5, 1, 1, 60, 94})->Args({128, 256, 3, 3, 1, 60, 94})
     ->Args({256, 2, 3, 3, 1, 60, 94})->Args({256, 576, 1, 1, 1, 60, 94})
-    // encoder stems (7x7 / 2 on the 480x752 image) and a large-encoder 3x3 at 1/2 resolution
-    ->Args({3, 32, 7, 7, 2, 480, 752})->Args({3, 64, 7, 7, 2, 480, 752})->Args({64, 64, 3, 3, 1, 240, 376})
+    // encoder stems (7x7 / 2 on the 480x752 image)
+    ->Args({3, 32, 7, 7, 2, 480, 752})->Args({3, 64, 7, 7, 2, 480, 752})
+    // SmallEncoder (bottleneck blocks): layer1 at 240x376, layer2 to 120x188, layer3 to 60x94, head
+    ->Args({32, 8, 1, 1, 1, 240, 376})->Args({8, 8, 3, 3, 1, 240, 376})->Args({8, 32, 1, 1, 1, 240, 376})
+    ->Args({32, 16, 1, 1, 1, 240, 376})->Args({16, 16, 3, 3, 2, 240, 376})->Args({16, 64, 1, 1, 1, 120, 188})
+    ->Args({32, 64, 1, 1, 2, 240, 376})->Args({64, 16, 1, 1, 1, 120, 188})->Args({16, 16, 3, 3, 1, 120, 188})
+    ->Args({64, 24, 1, 1, 1, 120, 188})->Args({24, 24, 3, 3, 2, 120, 188})->Args({24, 96, 1, 1, 1, 60, 94})
+    ->Args({64, 96, 1, 1, 2, 120, 188})->Args({96, 24, 1, 1, 1, 60, 94})->Args({24, 24, 3, 3, 1, 60, 94})
+    ->Args({96, 128, 1, 1, 1, 60, 94})->Args({96, 160, 1, 1, 1, 60, 94})
+    // BasicEncoder (residual blocks)
+    ->Args({64, 64, 3, 3, 1, 240, 376})->Args({64, 96, 3, 3, 2, 240, 376})->Args({96, 96, 3, 3, 1, 120, 188})
+    ->Args({64, 96, 1, 1, 2, 240, 376})->Args({96, 128, 3, 3, 2, 120, 188})->Args({128, 128, 3, 3, 1, 60, 94})
+    ->Args({96, 128, 1, 1, 2, 120, 188})->Args({128, 256, 1, 1, 1, 60, 94})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 }  // namespace
 
