@@ -30,18 +30,20 @@ raft::RaftSmall& small() {
   return m;
 }
 
-void RaftSmallEuRoC(benchmark::State& state) {
-  const int iters = static_cast<int>(state.range(0));
-  auto& m = small();
+/// The timed loop of the end-to-end benchmarks: `model` on the EuRoC pair, `iters` iterations.
+template <class Model>
+void time_end_to_end(benchmark::State& state, Model& model, int iters) {
   const Pair& p = euroc();
-  m.compute(p.a, p.b, iters);  // size the buffers once
+  model.compute(p.a, p.b, iters);  // size the buffers once
   for (auto _ : state) {
-    auto r = m.compute(p.a, p.b, iters);
+    auto r = model.compute(p.a, p.b, iters);
     benchmark::DoNotOptimize(r.flow.data());
   }
   state.counters["threads"] = omp_get_max_threads();
   state.SetLabel("480x752, " + std::to_string(iters) + " iterations");
 }
+
+void RaftSmallEuRoC(benchmark::State& state) { time_end_to_end(state, small(), static_cast<int>(state.range(0))); }
 BENCHMARK(RaftSmallEuRoC)->Arg(12)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
 // RAFT-large with random weights (no pretrained RAFT-large here; timing does not depend on values),
@@ -56,14 +58,7 @@ void RaftLargeEuRoC(benchmark::State& state) {
       return;
     }
   }
-  raft::RaftLarge& m = *model;
-  const Pair& p = euroc();
-  m.compute(p.a, p.b, 12);
-  for (auto _ : state) {
-    auto r = m.compute(p.a, p.b, 12);
-    benchmark::DoNotOptimize(r.flow.data());
-  }
-  state.SetLabel("480x752, 12 iterations");
+  time_end_to_end(state, *model, 12);
 }
 BENCHMARK(RaftLargeEuRoC)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
@@ -125,13 +120,7 @@ BENCHMARK(CorrLookup<raft::OnDemandCorr>)
 
 void RaftSmallOnDemandEuRoC(benchmark::State& state) {
   static raft::RaftSmallOnDemand m(ROFT_WEIGHTS_DIR "/raft-small.safetensors");
-  const Pair& p = euroc();
-  m.compute(p.a, p.b, 12);
-  for (auto _ : state) {
-    auto r = m.compute(p.a, p.b, 12);
-    benchmark::DoNotOptimize(r.flow.data());
-  }
-  state.SetLabel("480x752, 12 iterations");
+  time_end_to_end(state, m, 12);
 }
 BENCHMARK(RaftSmallOnDemandEuRoC)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
