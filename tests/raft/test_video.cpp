@@ -25,6 +25,16 @@ std::vector<Eigen::Vector2f> grid_points(int W, int H, int n) {
   for (auto& q : p) q = {ux(rng), uy(rng)};
   return p;
 }
+/// The EuRoC pair, 150 query points and Raft::compute's flow at them (computed once).
+struct EurocPair {
+  Tensor a = io::read_image(kEuroc + "LK1.png", true), b = io::read_image(kEuroc + "LK2.png", true);
+  std::vector<Eigen::Vector2f> pts = grid_points(a.width(), a.height(), 150), ref = std::vector<Eigen::Vector2f>(150);
+  EurocPair() { sample_flow(model().compute(a, b, 12), pts, ref); }
+};
+const EurocPair& euroc_pair() {
+  static const EurocPair p;
+  return p;
+}
 }  // namespace
 
 TEST_SUITE("raft_video") {
@@ -55,10 +65,8 @@ TEST_SUITE("raft_video") {
   }
 
   TEST_CASE("VideoFlow at full settings, cold: the same flow as Raft::compute at the points") {
-    const Tensor a = io::read_image(kEuroc + "LK1.png", true), b = io::read_image(kEuroc + "LK2.png", true);
-    const auto pts = grid_points(a.width(), a.height(), 150);
-    std::vector<Eigen::Vector2f> ref(pts.size()), got(pts.size());
-    sample_flow(model().compute(a, b, 12), pts, ref);
+    const auto& [a, b, pts, ref] = euroc_pair();
+    std::vector<Eigen::Vector2f> got(pts.size());
     VideoFlow<RaftSmall> video(model(), {1.0f, 12, false});
     video.reset(a);
     video.track(b, pts, got);
@@ -68,10 +76,8 @@ TEST_SUITE("raft_video") {
   }
 
   TEST_CASE("VideoFlow downscaled by 2 stays within a pixel of the full-resolution flow") {
-    const Tensor a = io::read_image(kEuroc + "LK1.png", true), b = io::read_image(kEuroc + "LK2.png", true);
-    const auto pts = grid_points(a.width(), a.height(), 150);
-    std::vector<Eigen::Vector2f> ref(pts.size()), got(pts.size());
-    sample_flow(model().compute(a, b, 12), pts, ref);
+    const auto& [a, b, pts, ref] = euroc_pair();
+    std::vector<Eigen::Vector2f> got(pts.size());
     VideoFlow<RaftSmall> video(model(), {0.5f, 12, true});
     video.reset(a);
     video.track(b, pts, got);

@@ -21,6 +21,7 @@
 #include <cstring>
 #include <vector>
 
+#include "roft/core/error.hpp"
 #include "roft/core/internal/aligned_allocator.hpp"
 #include "roft/core/tensor.hpp"
 #include "roft/raft/layers/activation.hpp"
@@ -120,14 +121,8 @@ inline void pack_cols(const ConvGeometry& g, const Tensor& x, int Ho, int Wo, in
           }
           const float* row = src + static_cast<std::ptrdiff_t>(iy) * W;
           const int ix0 = run.ox * g.stride - g.pad_w + kx;
-          if (g.stride == 1) {
-            const int lo = std::clamp(-ix0, 0, run.len), hi = std::clamp(W - ix0, lo, run.len);
-            std::fill(o, o + lo, 0.0f);
-            std::memcpy(o + lo, row + ix0 + lo, sizeof(float) * (hi - lo));
-            std::fill(o + hi, o + run.len, 0.0f);
-          } else {
-            pack_strided(row, W, ix0, g.stride, run.len, o);
-          }
+          // (Stride-1 kxk convolutions take direct_conv, not this packer; pack_strided covers any stride.)
+          pack_strided(row, W, ix0, g.stride, run.len, o);
         }
       }
   }
@@ -252,6 +247,7 @@ inline void direct_conv(const ConvGeometry& g, const PackedWeights& w, const flo
   }
 #else
   (void)g, (void)w, (void)bias, (void)xp, (void)y, (void)act, (void)offsets;
+  throw Error("roft: this AVX-512 kernel was called in a build without AVX-512");
 #endif
 }
 
@@ -285,6 +281,7 @@ inline void packed_conv(const ConvGeometry& g, const PackedWeights& w, const flo
   }
 #else
   (void)g, (void)w, (void)bias, (void)x, (void)y, (void)act, (void)scratch;
+  throw Error("roft: this AVX-512 kernel was called in a build without AVX-512");
 #endif
 }
 
@@ -321,6 +318,7 @@ inline void packed_gemm_rows(const PackedWeights& w, const float* bias, const Te
   }
 #else
   (void)w, (void)bias, (void)x, (void)y, (void)act, (void)scratch;
+  throw Error("roft: this AVX-512 kernel was called in a build without AVX-512");
 #endif
 }
 

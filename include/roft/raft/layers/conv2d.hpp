@@ -34,16 +34,16 @@ struct ConvSpec {
   int patch() const { return in * kh * kw; }
 };
 
-/// Writes the im2col matrix of channels [c0, c1) of `x` to `cols`: row ((c-c0)*kh + ky)*kw + kx,
-/// column oy*Wo + ox holds x[c, oy*stride - pad_h + ky, ox*stride - pad_w + kx] (0 outside).
-inline void im2col(const ConvSpec& s, const Tensor& x, int c0, int c1, float* cols) {
+/// Writes the im2col matrix of `x` to `cols`: row (c*kh + ky)*kw + kx, column oy*Wo + ox holds
+/// x[c, oy*stride - pad_h + ky, ox*stride - pad_w + kx] (0 outside). Used by the portable path.
+inline void im2col(const ConvSpec& s, const Tensor& x, float* cols) {
   const int H = x.height(), W = x.width();
   const int Ho = s.out_h(H), Wo = s.out_w(W);
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(Ho) * Wo;
-  const int rows = (c1 - c0) * s.kh * s.kw;
+  const int rows = s.in * s.kh * s.kw;
 #pragma omp parallel for schedule(static)
   for (int row = 0; row < rows; ++row) {
-    const int c = c0 + row / (s.kh * s.kw);
+    const int c = row / (s.kh * s.kw);
     const int ky = (row / s.kw) % s.kh;
     const int kx = row % s.kw;
     const float* src = x.channel(c);
@@ -123,7 +123,7 @@ class Conv2d {
       y.matrix().noalias() = weight_ * x.matrix();
     } else {
       if (scratch.size() < static_cast<std::size_t>(spec_.patch()) * n) scratch.resize(spec_.patch() * n);
-      im2col(spec_, x, 0, spec_.in, scratch.data());
+      im2col(spec_, x, scratch.data());
       Eigen::Map<const RowMatrixXf> cols(scratch.data(), spec_.patch(), n);
       y.matrix().noalias() = weight_ * cols;
     }
