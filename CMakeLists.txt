@@ -17,7 +17,8 @@ include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video calib3d)
+find_package(Ceres 2.1 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(nanoflann REQUIRED)
 
@@ -29,7 +30,7 @@ target_include_directories(roft INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(roft INTERFACE cxx_std_20)
 target_link_libraries(roft INTERFACE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json nanoflann::nanoflann
-                      opencv_core opencv_imgproc opencv_imgcodecs)
+                      opencv_core opencv_imgproc opencv_imgcodecs opencv_video opencv_calib3d Ceres::ceres)
 
 # Flags for roft's own binaries (users choose their own). GCC 12 reports false
 # -Wmaybe-uninitialized warnings inside its AVX-512 intrinsics when inlining Eigen 3.4 kernels,

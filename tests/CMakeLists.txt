@@ -48,6 +48,10 @@ add_test(NAME raft.portable_kernels COMMAND test_raft_portable --test-suite=raft
 
 roft_test(test_io io/test_safetensors.cpp io/test_flo.cpp)
 add_test(NAME io COMMAND test_io)
+
+# --- camera models (include/roft/camera) ---
+# --- dataset readers (include/roft/io: euroc, uma_vi) ---
+# --- front end (include/roft/flow, include/roft/frontend) ---
 add_test(NAME raft.small COMMAND test_raft --test-suite=raft_small)
 
 if(_torch)
