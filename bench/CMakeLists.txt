@@ -10,3 +10,7 @@ add_executable(realtime_modes realtime_modes.cpp)
 target_link_libraries(realtime_modes PRIVATE roft::roft roft_build_flags)
 target_compile_definitions(realtime_modes PRIVATE ROFT_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
                                                   ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
+
+add_executable(tracker_eval tracker_eval.cpp)
+target_link_libraries(tracker_eval PRIVATE roft::roft roft_build_flags)
+target_compile_definitions(tracker_eval PRIVATE ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")

@@ -50,8 +50,15 @@ roft_test(test_io io/test_safetensors.cpp io/test_flo.cpp)
 add_test(NAME io COMMAND test_io)
 
 # --- camera models (include/roft/camera) ---
+roft_test(test_camera camera/test_pinhole_radtan.cpp camera/test_equidistant.cpp camera/test_calibration_yaml.cpp)
+add_test(NAME camera COMMAND test_camera)
 # --- dataset readers (include/roft/io: euroc, uma_vi) ---
+roft_test(test_io_datasets io/test_euroc.cpp)
+add_test(NAME io.datasets COMMAND test_io_datasets)
 # --- front end (include/roft/flow, include/roft/frontend) ---
+roft_test(test_frontend frontend/test_rejectors.cpp frontend/test_feature_tracker.cpp eval/test_epipolar.cpp)
+add_test(NAME frontend COMMAND test_frontend --test-suite=frontend)
+add_test(NAME eval.epipolar COMMAND test_frontend --test-suite=eval)
 add_test(NAME raft.small COMMAND test_raft --test-suite=raft_small)
 
 if(_torch)

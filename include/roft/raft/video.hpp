@@ -61,11 +61,15 @@ class VideoFlow {
       has_init_ = true;
     }
     std::swap(prev_, next_);
-    const float s = options_.scale;
+    // Pixel centres map as x_s = (x + 0.5) * s_x - 0.5, with the per-axis factor of the actual
+    // resized size; displacements scale by s_x, s_y.
+    const Eigen::Array2f s(static_cast<float>(last_.width) / static_cast<float>(width_),
+                           static_cast<float>(last_.height) / static_cast<float>(height_));
     scaled_points_.resize(points.size());
-    for (std::size_t i = 0; i < points.size(); ++i) scaled_points_[i] = points[i] * s;
+    for (std::size_t i = 0; i < points.size(); ++i)
+      scaled_points_[i] = ((points[i].array() + 0.5f) * s - 0.5f).matrix();
     sample_flow(last_, scaled_points_, out);
-    for (auto& f : out) f /= s;
+    for (auto& f : out) f = (f.array() / s).matrix();
   }
 
   /// The last pair's result (at the working resolution).

@@ -1,0 +1,255 @@
+// roft_track — the robust feature tracker on an EuRoC/ASL (or TUM-VI) sequence.
+//
+//   roft_track DATASET_DIR [--flow raft|klt] [--out DIR] [options]
+//
+// Writes DIR/features.csv (the feature message, one row per feature per frame:
+// timestamp_ns,id,u,v,x,y,vx,vy,track_count) and DIR/tracks/<timestamp>.png, the tracking images
+// coloured by track length (blue = new, red = 20 frames or more). Prints tracks alive per frame,
+// mean track length and the time per frame. Exit status: 0 ok, 1 runtime error, 2 bad usage.
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <string>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/progress.hpp"
+#include "roft/camera/calibration_yaml.hpp"
+#include "roft/frontend.hpp"
+#include "roft/io/euroc.hpp"
+#include "roft/io/safetensors.hpp"
+#include "roft/raft/model.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: roft_track DATASET_DIR [--flow raft|klt] [--out DIR] [options]\n"
+    "\n"
+    "Tracks features through DATASET_DIR (EuRoC/ASL layout: DATASET_DIR/mav0/cam0/data.csv, ...).\n"
+    "  --flow raft|klt          flow backend: roft's CPU RAFT (default) or OpenCV's pyramidal KLT\n"
+    "  --out DIR                output folder (default track_out): features.csv, tracks/*.png\n"
+    "  --camera NAME            camera folder under mav0 (default cam0); calibration from its sensor.yaml\n"
+    "  --rejector R             kdtree (default with raft), fransac (default with klt), both, none\n"
+    "  --weights F              RAFT weights (default: the bundled RAFT-small, " ROFT_DEFAULT_WEIGHTS ")\n"
+    "  --scale S                RAFT input scale in (0, 1] (default 0.5)\n"
+    "  --iters N                RAFT refinement iterations per frame (default 6)\n"
+    "  --max-cnt N              features per frame (default 150)\n"
+    "  --min-dist D             minimum feature distance, pixels (default 30)\n"
+    "  --equalize on|off        CLAHE before tracking (default: on with klt, off with raft)\n"
+    "  --fb on|off              KLT forward-backward check (default off)\n"
+    "  --frames N               stop after N frames (default: all)\n"
+    "  --no-images              do not write the tracking images\n"
+    "  --threads N              OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
+    "  --help                   this text\n";
+
+struct Args {
+  std::string dataset, flow = "raft", out = "track_out", camera = "cam0", rejector, weights = ROFT_DEFAULT_WEIGHTS;
+  float scale = 0.5f;
+  int iters = 6, max_cnt = 150, frames = -1, threads = 0;
+  double min_dist = 30;
+  int equalize = -1;  // -1: by backend
+  bool fb = false, images = true;
+};
+
+[[noreturn]] void usage_error(const std::string& msg) {
+  std::cerr << "roft_track: " << msg << "\n\n" << kUsage;
+  std::exit(2);
+}
+
+template <class T>
+T parse_num(const std::string& opt, const std::string& v, T lo, T hi, const char* what) {
+  try {
+    std::size_t used = 0;
+    const double x = std::stod(v, &used);
+    if (used == v.size() && x >= static_cast<double>(lo) && x <= static_cast<double>(hi) &&
+        (std::is_floating_point_v<T> || x == std::floor(x)))
+      return static_cast<T>(x);
+  } catch (const std::exception&) {
+  }
+  usage_error(opt + " expects " + what + ", got '" + v + "'");
+}
+
+bool parse_onoff(const std::string& opt, const std::string& v) {
+  if (v == "on") return true;
+  if (v == "off") return false;
+  usage_error(opt + " expects on or off, got '" + v + "'");
+}
+
+Args parse(int argc, char** argv) {
+  Args a;
+  std::vector<std::string> pos;
+  for (int i = 1; i < argc; ++i) {
+    const std::string s = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error(s + " needs a value");
+      return argv[++i];
+    };
+    if (s == "--help" || s == "-h") {
+      std::cout << kUsage;
+      std::exit(0);
+    } else if (s == "--flow") {
+      a.flow = value();
+      if (a.flow != "raft" && a.flow != "klt") usage_error("--flow expects raft or klt, got '" + a.flow + "'");
+    } else if (s == "--out") {
+      a.out = value();
+    } else if (s == "--camera") {
+      a.camera = value();
+    } else if (s == "--rejector") {
+      a.rejector = value();
+      if (a.rejector != "kdtree" && a.rejector != "fransac" && a.rejector != "both" && a.rejector != "none")
+        usage_error("--rejector expects kdtree, fransac, both or none, got '" + a.rejector + "'");
+    } else if (s == "--weights") {
+      a.weights = value();
+    } else if (s == "--scale") {
+      a.scale = parse_num<float>(s, value(), 1e-3f, 1.0f, "a number in (0, 1]");
+    } else if (s == "--iters") {
+      a.iters = parse_num<int>(s, value(), 1, 1000, "an integer >= 1");
+    } else if (s == "--max-cnt") {
+      a.max_cnt = parse_num<int>(s, value(), 1, 100000, "an integer >= 1");
+    } else if (s == "--min-dist") {
+      a.min_dist = parse_num<double>(s, value(), 0.0, 1e4, "a distance >= 0 in pixels");
+    } else if (s == "--equalize") {
+      a.equalize = parse_onoff(s, value());
+    } else if (s == "--fb") {
+      a.fb = parse_onoff(s, value());
+    } else if (s == "--frames") {
+      a.frames = parse_num<int>(s, value(), 1, 1 << 30, "an integer >= 1");
+    } else if (s == "--no-images") {
+      a.images = false;
+    } else if (s == "--threads") {
+      a.threads = parse_num<int>(s, value(), 1, 1024, "an integer >= 1");
+    } else if (s.rfind("--", 0) == 0) {
+      usage_error("unknown option " + s);
+    } else {
+      pos.push_back(s);
+    }
+  }
+  if (pos.size() != 1) usage_error("expected one dataset folder, got " + std::to_string(pos.size()) + " arguments");
+  a.dataset = pos[0];
+  if (a.rejector.empty()) a.rejector = a.flow == "raft" ? "kdtree" : "fransac";
+  if (a.equalize < 0) a.equalize = a.flow == "klt";
+  return a;
+}
+
+/// Runs one tracker over the stream and writes the outputs.
+template <class Tracker>
+void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, const std::string& label) {
+  namespace fs = std::filesystem;
+  fs::create_directories(a.out);
+  if (a.images) fs::create_directories(fs::path(a.out) / "tracks");
+  const std::string csv_path = (fs::path(a.out) / "features.csv").string();
+  std::ofstream csv(csv_path);
+  if (!csv) throw roft::Error(csv_path + ": cannot open for writing");
+  csv << "timestamp_ns,id,u,v,x,y,vx,vy,track_count\n";
+  char line[256];
+  const int n = a.frames > 0 ? std::min<int>(a.frames, static_cast<int>(stream.images.size()))
+                             : static_cast<int>(stream.images.size());
+  roft::examples::ProgressBar bar(label, n);
+  double track_secs = 0;
+  long alive_sum = 0;
+  std::map<int, int> track_len;  // id -> frames seen
+  roft::frontend::FeatureFrame prev;
+  for (int k = 0; k < n; ++k) {
+    const auto& e = stream.images[static_cast<std::size_t>(k)];
+    const cv::Mat img = cv::imread(e.path, cv::IMREAD_GRAYSCALE);
+    if (img.empty()) throw roft::Error(e.path + ": cannot decode image");
+    const auto t0 = std::chrono::steady_clock::now();
+    roft::frontend::FeatureFrame f = tracker.track(e.t_ns, img);
+    track_secs += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    alive_sum += static_cast<long>(f.features.size());
+    for (const auto& o : f.features) {
+      track_len[o.id] = o.track_count;
+      std::snprintf(line, sizeof line, "%lld,%d,%.4f,%.4f,%.8f,%.8f,%.8f,%.8f,%d\n", static_cast<long long>(e.t_ns), o.id,
+                    o.uv.x(), o.uv.y(), o.xyz1.x(), o.xyz1.y(), o.velocity.x(), o.velocity.y(), o.track_count);
+      csv << line;
+    }
+    if (a.images) {
+      const std::string png = (fs::path(a.out) / "tracks" / (std::to_string(e.t_ns) + ".png")).string();
+      if (!cv::imwrite(png, roft::frontend::draw_tracks(img, f, k ? &prev : nullptr)))
+        throw roft::Error(png + ": cannot write PNG");
+    }
+    prev = std::move(f);
+    bar.tick(k + 1);
+  }
+  if (!csv) throw roft::Error(csv_path + ": write failed");
+  double len_sum = 0;
+  for (const auto& [id, len] : track_len) len_sum += len;
+  std::printf("%s: %d frames, %.1f tracks alive per frame, mean track length %.2f frames (%zu tracks), %.1f ms per frame "
+              "(%d threads) -> %s\n",
+              label.c_str(), n, n ? double(alive_sum) / n : 0.0, track_len.empty() ? 0.0 : len_sum / track_len.size(),
+              track_len.size(), n ? 1e3 * track_secs / n : 0.0, omp_get_max_threads(), csv_path.c_str());
+}
+
+template <class Camera, class Flow>
+void with_rejector(Flow flow, const Camera& cam, const roft::io::CameraStream& stream, const Args& a, const std::string& label) {
+  using namespace roft::frontend;
+  TrackerParams p;
+  p.max_cnt = a.max_cnt;
+  p.min_dist = a.min_dist;
+  p.equalize = a.equalize != 0;
+  GfttParams g;
+  g.min_distance = a.min_dist;
+  auto go = [&](auto rejector) {
+    FeatureTracker<Flow, decltype(rejector), GfttDetector, Camera> t(std::move(flow), std::move(rejector), GfttDetector(g),
+                                                                     cam, p);
+    run(t, stream, a, label + ", rejector " + a.rejector);
+  };
+  if (a.rejector == "kdtree") go(KdTreeMotionRejector{});
+  else if (a.rejector == "fransac") go(FundamentalRansacRejector{});
+  else if (a.rejector == "both") go(Both<KdTreeMotionRejector, FundamentalRansacRejector>{});
+  else go(NoRejection{});
+}
+
+template <class Camera>
+void with_flow(const Camera& cam, const roft::io::CameraStream& stream, const Args& a) {
+  if (a.flow == "klt") {
+    roft::flow::KltParams kp;
+    kp.forward_backward = a.fb;
+    with_rejector(roft::flow::KltFlow(kp), cam, stream, a, std::string("KLT") + (a.fb ? " (forward-backward)" : ""));
+    return;
+  }
+  roft::raft::VideoOptions vo;
+  vo.scale = a.scale;
+  vo.iters = a.iters;
+  const auto meta = roft::io::SafetensorsFile::read(a.weights).metadata();
+  const auto it = meta.find("architecture");
+  const std::string arch = it == meta.end() ? "raft-small" : it->second;
+  char label[128];
+  std::snprintf(label, sizeof label, "%s scale %.2g, %d iterations", arch.c_str(), a.scale, a.iters);
+  if (arch == "raft-small")
+    with_rejector(roft::flow::RaftFlow<roft::raft::RaftSmall>(a.weights, vo), cam, stream, a, label);
+  else if (arch == "raft-large")
+    with_rejector(roft::flow::RaftFlow<roft::raft::RaftLarge>(a.weights, vo), cam, stream, a, label);
+  else
+    throw roft::Error(a.weights + ": unknown architecture '" + arch + "' in metadata (expected raft-small or raft-large)");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args a = parse(argc, argv);
+  try {
+    if (a.threads > 0) omp_set_num_threads(a.threads);
+    roft::io::ReadPolicy policy;
+    policy.on_warning = [](const std::string& w) { std::cerr << "roft_track: warning: " << w << "\n"; };
+    const roft::io::EurocDataset ds = roft::io::read_euroc(a.dataset, policy);
+    const roft::io::CameraStream* stream = ds.camera(a.camera);
+    if (!stream) throw roft::Error(ds.root + ": no camera folder '" + a.camera + "'");
+    if (stream->images.empty()) throw roft::Error(ds.root + "/" + a.camera + ": no images");
+    namespace cam = roft::camera;
+    if (cam::detect_camera_model(stream->sensor_yaml) == cam::CameraModelKind::PinholeRadtan)
+      with_flow(cam::read_euroc_sensor_yaml<cam::PinholeRadtan<double>>(stream->sensor_yaml).camera, *stream, a);
+    else
+      with_flow(cam::read_euroc_sensor_yaml<cam::Equidistant<double>>(stream->sensor_yaml).camera, *stream, a);
+  } catch (const std::exception& e) {
+    std::cerr << "roft_track: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
