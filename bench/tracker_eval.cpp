@@ -1,9 +1,10 @@
 // tracker_eval — the feature tracker's proof on real EuRoC data, RAFT vs KLT side by side.
 //
 //   tracker_eval EUROC_DIR [--sections seq,stereo,temporal] [--stereo-pairs N] [--frames N]
+//                [--v1-01 DIR] [--mh-01 DIR] [--raft-scale S] [--raft-iters N]
 //
-// EUROC_DIR holds V1_01_micro/ and MH_01_excerpt/ (the project's shared/data/euroc; the committed
-// tests/data/euroc has V1_01_mini only, which serves as V1_01_micro for the quick ctest run).
+// EUROC_DIR holds V1_01_micro/ and MH_01_excerpt/ (the project's shared/data/euroc); --v1-01 and
+// --mh-01 name other folders (ctest runs a quick version on the committed tests/data/euroc/V1_01_mini).
 //   seq       both trackers end to end on V1_01: tracks alive per frame, mean track length, ms/frame.
 //   stereo    cam0 -> cam1 correspondences at GFTT corners of cam0 must satisfy the calibrated
 //             stereo epipolar constraint: median Sampson distance (undistorted pixels), the share
@@ -45,7 +46,7 @@ namespace {
 const std::string kWeights = ROFT_WEIGHTS_DIR "/raft-small.safetensors";
 
 struct Options {
-  std::string root;
+  std::string root, v101, mh01;  // V1_01 and MH_01 folders (default: under root)
   std::set<std::string> sections{"seq", "stereo", "temporal"};
   int stereo_pairs = 1 << 30, frames = 300;
   float raft_scale = 0.5f;
@@ -128,7 +129,7 @@ void sequence_stats(const char* name, Tracker tracker, const io::CameraStream& s
 }
 
 void section_seq(const Options& o) {
-  const auto ds = io::read_euroc(o.root + "/V1_01_micro", [] {
+  const auto ds = io::read_euroc(o.v101, [] {
     io::ReadPolicy p;
     p.on_warning = [](const std::string&) {};  // cam1's missing images: expected here
     return p;
@@ -152,7 +153,7 @@ struct StereoAcc {
 };
 
 void section_stereo(const Options& o) {
-  const auto ds = io::read_euroc(o.root + "/V1_01_micro", [] {
+  const auto ds = io::read_euroc(o.v101, [] {
     io::ReadPolicy p;
     p.on_warning = [](const std::string&) {};
     return p;
@@ -316,7 +317,7 @@ TemporalAcc temporal_run(Tracker tracker, const io::EurocDataset& ds, const Came
 }
 
 void section_temporal(const Options& o) {
-  const std::string dir = o.root + "/MH_01_excerpt";
+  const std::string dir = o.mh01;
   if (!std::filesystem::exists(dir)) {
     std::printf("\n(temporal: %s not found, skipped)\n", dir.c_str());
     return;
@@ -371,6 +372,10 @@ int main(int argc, char** argv) {
         o.sections.insert(v.substr(p, q - p));
         p = q + 1;
       }
+    } else if (s == "--v1-01") {
+      o.v101 = value();
+    } else if (s == "--mh-01") {
+      o.mh01 = value();
     } else if (s == "--stereo-pairs") {
       o.stereo_pairs = std::stoi(value());
     } else if (s == "--frames") {
@@ -385,10 +390,12 @@ int main(int argc, char** argv) {
   }
   if (pos.size() != 1) {
     std::cerr << "usage: tracker_eval EUROC_DIR [--sections seq,stereo,temporal] [--stereo-pairs N] [--frames N] "
-                 "[--raft-scale S] [--raft-iters N]\n";
+                 "[--v1-01 DIR] [--mh-01 DIR] [--raft-scale S] [--raft-iters N]\n";
     return 2;
   }
   o.root = pos[0];
+  if (o.v101.empty()) o.v101 = o.root + "/V1_01_micro";
+  if (o.mh01.empty()) o.mh01 = o.root + "/MH_01_excerpt";
   try {
     if (o.sections.count("seq")) section_seq(o);
     if (o.sections.count("stereo")) section_stereo(o);

@@ -112,6 +112,32 @@ if(TARGET roft_flow)
   set_tests_properties(examples.roft_flow.bad_usage PROPERTIES PASS_REGULAR_EXPRESSION "--iters expects an integer >= 1, got 'x'.*rc=2")
 endif()
 
+# roft_track on the committed V1_01 excerpt with both backends, and its errors.
+if(TARGET roft_track)
+  set(_v101 ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/V1_01_mini)
+  set(_tout ${CMAKE_CURRENT_BINARY_DIR}/roft_track)
+  add_test(NAME examples.roft_track.klt
+           COMMAND sh -c "rm -rf '${_tout}_klt' && $<TARGET_FILE:roft_track> '${_v101}' --flow klt --out '${_tout}_klt' && test $(ls '${_tout}_klt/tracks' | wc -l) -eq 40 && head -1 '${_tout}_klt/features.csv' | grep -qx 'timestamp_ns,id,u,v,x,y,vx,vy,track_count' && test $(wc -l < '${_tout}_klt/features.csv') -gt 5000")
+  set_tests_properties(examples.roft_track.klt PROPERTIES PASS_REGULAR_EXPRESSION "40 frames, 1[45][0-9]\\.[0-9] tracks alive per frame")
+  add_test(NAME examples.roft_track.raft
+           COMMAND sh -c "rm -rf '${_tout}_raft' && $<TARGET_FILE:roft_track> '${_v101}' --flow raft --frames 6 --iters 3 --no-images --out '${_tout}_raft' && test $(wc -l < '${_tout}_raft/features.csv') -gt 800")
+  set_tests_properties(examples.roft_track.raft PROPERTIES PASS_REGULAR_EXPRESSION "raft-small scale 0.5, 3 iterations, rejector kdtree: 6 frames")
+  add_test(NAME examples.roft_track.help COMMAND roft_track --help)
+  set_tests_properties(examples.roft_track.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_track DATASET_DIR")
+  add_test(NAME examples.roft_track.missing_dataset COMMAND sh -c "$<TARGET_FILE:roft_track> /nonexistent/seq; echo rc=$?")
+  set_tests_properties(examples.roft_track.missing_dataset PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/seq.*rc=1")
+  add_test(NAME examples.roft_track.bad_usage COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --flow sift; echo rc=$?")
+  set_tests_properties(examples.roft_track.bad_usage PROPERTIES PASS_REGULAR_EXPRESSION "--flow expects raft or klt, got 'sift'.*rc=2")
+  add_test(NAME examples.roft_track.bad_camera COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --camera cam7; echo rc=$?")
+  set_tests_properties(examples.roft_track.bad_camera PROPERTIES PASS_REGULAR_EXPRESSION "no camera folder 'cam7'.*rc=1")
+endif()
+if(TARGET tracker_eval)
+  add_test(NAME bench.tracker_eval.smoke
+           COMMAND tracker_eval ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc --v1-01 ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/V1_01_mini
+                   --mh-01 /nonexistent --sections stereo,temporal --stereo-pairs 1)
+  set_tests_properties(bench.tracker_eval.smoke PROPERTIES PASS_REGULAR_EXPRESSION "\\| as recorded \\| RAFT-small 12 it \\| [0-9]+ \\| 9[0-9]\\.[0-9] % \\| 0\\.[0-3]")
+endif()
+
 # The benchmark binary runs (a few of its fastest cases; timings are not checked).
 if(TARGET bench_raft)
   add_test(NAME bench.smoke COMMAND bench_raft "--benchmark_filter=SparseQuery150|DenseUpsampleThenSample/0|CorrBuild<raft::OnDemandCorr>/3/30"
