@@ -120,6 +120,7 @@ class Parser {
 
   /// Splits into non-blank lines with comments and trailing blanks removed.
   void split(std::string_view text) {
+    if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte order mark
     std::size_t start = 0;
     int number = 0;
     bool content_seen = false;
@@ -773,7 +774,11 @@ CameraCalibration<Camera> read_kalibr(const yaml::Document& doc, const std::stri
   // T_imu_cam (camera -> IMU, p_imu = T_imu_cam p_c). T_b_c is the latter.
   const yaml::Node* t_ci = doc.find(cam, "T_cam_imu");
   const yaml::Node* t_ic = doc.find(cam, "T_imu_cam");
-  if (t_ci) out.T_b_c = Eigen::Matrix4d(doc.get_rigid_transform(*t_ci).inverse());
+  if (t_ci) {
+    Eigen::Matrix4d T = doc.get_rigid_transform(*t_ci).inverse();
+    T.row(3) << 0, 0, 0, 1;  // exact (the inverse may write -0)
+    out.T_b_c = T;
+  }
   if (t_ic) {
     const Eigen::Matrix4d T = doc.get_rigid_transform(*t_ic);
     if (out.T_b_c) {

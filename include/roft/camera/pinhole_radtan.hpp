@@ -130,11 +130,13 @@ class PinholeRadtan {
         return true;
       }
       bool ok = false;
-      for (int halve = 0; halve < 40 && !ok; ++halve, step *= Scalar(0.5)) {
+      for (int halve = 0; halve < 40 && !ok; ++halve) {  // halve the step until inside the domain
         const Vec2 x_new = x - step;
         if (distort(x_new, f, &J)) {
           x = x_new;
           ok = true;
+        } else {
+          step *= Scalar(0.5);
         }
       }
       if (!ok) return false;
