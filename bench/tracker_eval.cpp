@@ -212,7 +212,7 @@ void section_stereo(const Options& o) {
           ++s.queried;
           const Eigen::Vector2d u0 = q[i].cast<double>(), u1 = (q[i] + out[i]).cast<double>();
           Eigen::Vector2d x0, x1;
-          if (!ok[i] || u1.x() < 0 || u1.y() < 0 || u1.x() > 751 || u1.y() > 479) continue;
+          if (!ok[i] || !cal1.camera.in_image(u1)) continue;
           if (!undistorted_px(cal0.camera, u0, x0) || !undistorted_px(cal1.camera, u1, x1)) continue;
           ++s.kept;
           const double e = eval::sampson_distance(F, x0, x1);
@@ -271,6 +271,7 @@ TemporalAcc temporal_run(Tracker tracker, const io::EurocDataset& ds, const Came
   const double gains[4] = {1.0, 0.45, 1.0, 2.2};
   int prev_phase = 0;
   const int n = std::min<int>(frames, static_cast<int>(ds.cameras[0].images.size()));
+  require(n > 0, "temporal: no frames to track");
   const std::int64_t t_first = ds.cameras[0].images[0].t_ns;
   for (int k = 0; k < n; ++k) {
     const auto& e = ds.cameras[0].images[static_cast<std::size_t>(k)];
@@ -280,7 +281,7 @@ TemporalAcc temporal_run(Tracker tracker, const io::EurocDataset& ds, const Came
     const auto t0 = Clock::now();
     frontend::FeatureFrame f = tracker.track(e.t_ns, img);
     acc.secs += std::chrono::duration<double>(Clock::now() - t0).count();
-    Eigen::Isometry3d T_w_b;
+    Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
     const bool have_pose = gt_pose(ds.groundtruth, e.t_ns, T_w_b);
     const Eigen::Isometry3d T_w_c = T_w_b * T_b_c;
     if (k > 0 && have_pose && prev_pose) {
@@ -352,6 +353,28 @@ void section_temporal(const Options& o) {
 
 }  // namespace
 
+int parse_int(const std::string& opt, const std::string& v, int lo) {
+  try {
+    std::size_t used = 0;
+    const int n = std::stoi(v, &used);
+    if (used == v.size() && n >= lo) return n;
+  } catch (const std::exception&) {
+  }
+  std::cerr << "tracker_eval: " << opt << " expects an integer >= " << lo << ", got '" << v << "'\n";
+  std::exit(2);
+}
+
+float parse_scale(const std::string& opt, const std::string& v) {
+  try {
+    std::size_t used = 0;
+    const float x = std::stof(v, &used);
+    if (used == v.size() && x > 0 && x <= 1) return x;
+  } catch (const std::exception&) {
+  }
+  std::cerr << "tracker_eval: " << opt << " expects a number in (0, 1], got '" << v << "'\n";
+  std::exit(2);
+}
+
 int main(int argc, char** argv) {
   Options o;
   std::vector<std::string> pos;
@@ -369,7 +392,12 @@ int main(int argc, char** argv) {
       std::string v = value();
       for (std::size_t p = 0; p <= v.size();) {
         const std::size_t q = std::min(v.find(',', p), v.size());
-        o.sections.insert(v.substr(p, q - p));
+        const std::string sec = v.substr(p, q - p);
+        if (sec != "seq" && sec != "stereo" && sec != "temporal") {
+          std::cerr << "tracker_eval: unknown section '" << sec << "' (expected seq, stereo, temporal)\n";
+          return 2;
+        }
+        o.sections.insert(sec);
         p = q + 1;
       }
     } else if (s == "--v1-01") {
@@ -377,13 +405,13 @@ int main(int argc, char** argv) {
     } else if (s == "--mh-01") {
       o.mh01 = value();
     } else if (s == "--stereo-pairs") {
-      o.stereo_pairs = std::stoi(value());
+      o.stereo_pairs = parse_int(s, value(), 1);
     } else if (s == "--frames") {
-      o.frames = std::stoi(value());
+      o.frames = parse_int(s, value(), 1);
     } else if (s == "--raft-scale") {
-      o.raft_scale = std::stof(value());
+      o.raft_scale = parse_scale(s, value());
     } else if (s == "--raft-iters") {
-      o.raft_iters = std::stoi(value());
+      o.raft_iters = parse_int(s, value(), 1);
     } else {
       pos.push_back(s);
     }

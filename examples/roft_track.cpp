@@ -193,10 +193,8 @@ void with_rejector(Flow flow, const Camera& cam, const roft::io::CameraStream& s
   p.max_cnt = a.max_cnt;
   p.min_dist = a.min_dist;
   p.equalize = a.equalize != 0;
-  GfttParams g;
-  g.min_distance = a.min_dist;
   auto go = [&](auto rejector) {
-    FeatureTracker<Flow, decltype(rejector), GfttDetector, Camera> t(std::move(flow), std::move(rejector), GfttDetector(g),
+    FeatureTracker<Flow, decltype(rejector), GfttDetector, Camera> t(std::move(flow), std::move(rejector), GfttDetector{},
                                                                      cam, p);
     run(t, stream, a, label + ", rejector " + a.rejector);
   };

@@ -36,5 +36,6 @@ TEST_CASE("projections of a rigid scene have zero Sampson distance; offsets give
   for (double d : {0.1, 1.0, 3.0})
     CHECK(sampson_distance(F, {100, 200}, {80, 200 + d}) == doctest::Approx(d / std::sqrt(2.0)).epsilon(1e-9));
   CHECK(sampson_distance(F, {100, 200}, {10, 200}) == doctest::Approx(0.0));  // along the line: invisible
+  CHECK(std::isnan(sampson_distance(Eigen::Matrix3d::Zero(), {1, 2}, {3, 4})));   // no geometry: no score
 }
 }

@@ -28,11 +28,12 @@ Camera euroc_cam0() {
   return Camera(752, 480, 458.654, 457.296, 367.215, 248.375, -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05);
 }
 
-/// A scripted backend: every query moves by `shift`; queries listed in `lose` (by position in the
-/// query list) get ok = 0. Counts its calls.
+/// A scripted backend: every query moves by `shift`, or to `move_to[i]` (by position in the query
+/// list); queries listed in `lose` get ok = 0. Counts its calls.
 struct ScriptedFlow {
   Eigen::Vector2f shift = Eigen::Vector2f::Zero();
   std::set<std::size_t> lose;
+  std::map<std::size_t, Eigen::Vector2f> move_to;
   int resets = 0, tracks = 0;
   std::size_t last_queries = 0;
   void reset(const cv::Mat&) { ++resets; }
@@ -41,7 +42,7 @@ struct ScriptedFlow {
     ++tracks;
     last_queries = q.size();
     for (std::size_t i = 0; i < q.size(); ++i) {
-      out[i] = shift;
+      out[i] = move_to.count(i) ? Eigen::Vector2f(move_to.at(i) - q[i]) : shift;
       ok[i] = lose.count(i) ? 0 : 1;
     }
   }
@@ -148,22 +149,37 @@ TEST_CASE("features leaving the image are removed and counted") {
   }
 }
 
-TEST_CASE("longer tracks win the min-distance contest") {
+TEST_CASE("longer tracks win the min-distance contest; equal counts go to the older id") {
   const cv::Mat img = texture();
   TrackerParams p;
   p.max_cnt = 40;
   Tracker tr(ScriptedFlow{}, NoRejection{}, GfttDetector{}, pinhole(), p);
-  tr.track(0, img);
-  tr.track(kDt, img);  // all 40 now have count 2 (zero motion), none new
-  CHECK(tr.stats().detected == 0);
-  // Move everything by 7 px: old features stay min_dist apart from each other, and must keep
-  // their places against any new corner.
-  tr.flow().shift = Eigen::Vector2f(7.0f, 0.0f);
-  const FeatureFrame f = tr.track(2 * kDt, img);
-  CHECK(tr.stats().too_close == 0);
-  for (const auto& o : f.features)
-    if (o.id < 40) CHECK(o.track_count == 3);
-  CHECK(min_pairwise(f) >= 30.0 - 1e-6);
+  const FeatureFrame f0 = tr.track(0, img);  // ids 0..39, count 1
+  REQUIRE(f0.features.size() == 40);
+  tr.flow().lose = {3};                       // id of query 3 is replaced by a new, younger track
+  const FeatureFrame f1 = tr.track(kDt, img);
+  REQUIRE(f1.features.size() == 40);
+  // f1's order is the tracker's query order for the next frame: 39 old tracks (count 2), then the new one.
+  const auto& young = f1.features.back();
+  REQUIRE(young.track_count == 1);
+  const auto& old_a = f1.features[0];
+  const auto& old_b = f1.features[1];
+  REQUIRE(old_a.track_count == 2);
+  REQUIRE(old_b.id > old_a.id);
+  tr.flow().lose.clear();
+  // The young track moves onto old_a (5 px away): it must go, old_a must stay.
+  // old_b moves onto old_a's place too: equal counts, the older id (old_a) wins.
+  const Eigen::Vector2f target = old_a.uv.cast<float>();
+  tr.flow().move_to = {{39, target + Eigen::Vector2f(5, 0)}, {1, target + Eigen::Vector2f(0, 5)}};
+  const FeatureFrame f2 = tr.track(2 * kDt, img);
+  CHECK(tr.stats().too_close == 2);
+  auto has = [&](int id) {
+    return std::any_of(f2.features.begin(), f2.features.end(), [&](const auto& o) { return o.id == id; });
+  };
+  CHECK(has(old_a.id));
+  CHECK_FALSE(has(old_b.id));
+  CHECK_FALSE(has(young.id));
+  CHECK(min_pairwise(f2) >= 30.0 - 1e-6);
 }
 
 TEST_CASE("a fisheye-style mask keeps features out of its zero region") {
@@ -174,6 +190,14 @@ TEST_CASE("a fisheye-style mask keeps features out of its zero region") {
   const FeatureFrame f = tr.track(0, texture());
   CHECK(!f.features.empty());
   for (const auto& o : f.features) CHECK(o.uv.x() < 376);
+  // Features carried into the zero region are counted as such, not as "too close".
+  int crossing = 0;
+  for (const auto& o : f.features) crossing += std::lround(o.uv.x() + 100.0) >= 376;
+  tr.flow().shift = Eigen::Vector2f(100.0f, 0.0f);
+  const FeatureFrame g = tr.track(kDt, texture());
+  CHECK(tr.stats().outside_mask == crossing - tr.stats().left_image);
+  CHECK(crossing > 0);
+  for (const auto& o : g.features) CHECK(o.uv.x() < 376);
 }
 
 TEST_CASE("the tracker rejects bad frames with a message") {

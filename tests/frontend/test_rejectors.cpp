@@ -103,6 +103,27 @@ TEST_CASE("KdTreeMotionRejector finds planted outliers (precision and recall ove
     }
 }
 
+TEST_CASE("the local affine model beats the neighbours' median under camera rotation") {
+  // Why the rejector fits an affine motion: with the median alone (affine_min_neighbours above
+  // num_neighbours) the flow's linear variation across a neighbourhood raises the spread term and
+  // hides outliers, or, without it, rejects good features.
+  KdTreeMotionParams median_only;
+  median_only.affine_min_neighbours = 100;
+  KdTreeMotionRejector affine, median(median_only);
+  Score sa, sm;
+  for (unsigned seed = 0; seed < 50; ++seed) {
+    const Scene s = make_scene(seed, 8.0, 0.05, 0.3, 0.1);
+    sa = score(affine, s, sa);
+    sm = score(median, s, sm);
+  }
+  MESSAGE("8 deg/frame: affine recall " << sa.recall() << " precision " << sa.precision() << "; median recall "
+                                        << sm.recall() << " precision " << sm.precision());
+  // Measured: recall 0.95 vs 0.46; precision 0.82 vs 0.88 (the affine fit's smaller spread makes
+  // the box's depth edge a little more visible).
+  CHECK(sa.recall() > sm.recall() + 0.3);
+  CHECK(sa.precision() >= sm.precision() - 0.1);
+}
+
 TEST_CASE("KdTreeMotionRejector keeps a clean field and judges only current inliers") {
   KdTreeMotionRejector rej;
   for (bool box : {false, true}) {

@@ -5,6 +5,8 @@
 #include <random>
 
 #include "../test_support.hpp"
+#include <opencv2/imgproc.hpp>
+
 #include "roft/io/image.hpp"
 #include "roft/raft/forward_interpolate.hpp"
 #include "roft/raft/video.hpp"
@@ -104,5 +106,44 @@ TEST_SUITE("raft_video") {
     CHECK_THROWS_WITH_AS(v.track(Tensor(1, 128, 128), p, o), doctest::Contains("before reset"), Error);
     v.reset(Tensor(1, 128, 128));
     CHECK_THROWS_WITH_AS(v.track(Tensor(1, 128, 136), p, o), doctest::Contains("frame is 136x128, the sequence is 128x128"), Error);
+  }
+}
+
+TEST_SUITE("raft_video") {
+  TEST_CASE("downscaled tracking reads the flow at pixel centres (OpenCV's resize convention)") {
+    // Independent path: RAFT dense at half resolution, resized back with cv::resize (INTER_LINEAR
+    // maps x_src = (x + 0.5) / 2 - 0.5) and doubled, read at integer pixels. VideoFlow::track must
+    // agree; the naive mapping x / 2 (a quarter working pixel off) must not, which shows the test
+    // can tell them apart on a real pair with flow edges.
+    const Tensor a = io::read_image(kEuroc + "LK1.png", true), b = io::read_image(kEuroc + "LK2.png", true);
+    const int W = a.width(), H = a.height(), w = W / 2, h = H / 2;
+    const FlowResult half = model().compute(io::resize_area(a, h, w), io::resize_area(b, h, w), 4);
+    cv::Mat fx(h, w, CV_32F, const_cast<float*>(half.flow.channel(0))), fy(h, w, CV_32F, const_cast<float*>(half.flow.channel(1)));
+    cv::Mat Fx, Fy;
+    cv::resize(fx, Fx, cv::Size(W, H), 0, 0, cv::INTER_LINEAR);
+    cv::resize(fy, Fy, cv::Size(W, H), 0, 0, cv::INTER_LINEAR);
+    std::vector<Eigen::Vector2f> pts, naive;
+    for (int y = 8; y < H - 8; y += 7)
+      for (int x = 8; x < W - 8; x += 7) pts.emplace_back(x, y), naive.emplace_back(x * 0.5f, y * 0.5f);
+    VideoOptions o;
+    o.scale = 0.5f;
+    o.iters = 4;
+    o.warm_start = false;
+    VideoFlow<RaftSmall> video(model(), o);
+    video.reset(a);
+    std::vector<Eigen::Vector2f> got(pts.size()), naive_flow(pts.size());
+    video.track(b, pts, got);
+    sample_flow(video.last(), naive, naive_flow);
+    double max_d = 0, max_naive = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const int x = static_cast<int>(pts[i].x()), y = static_cast<int>(pts[i].y());
+      const Eigen::Vector2f ref(2 * Fx.at<float>(y, x), 2 * Fy.at<float>(y, x));
+      max_d = std::max<double>(max_d, (got[i] - ref).norm());
+      max_naive = std::max<double>(max_naive, (2 * naive_flow[i] - ref).norm());
+    }
+    MESSAGE("scale 0.5 vs dense half resolution + cv::resize: max " << max_d << " px (naive x/2 mapping: " << max_naive
+                                                                    << " px) over " << pts.size() << " pixels");
+    CHECK(max_d < 1e-3);
+    CHECK(max_naive > 1e-2);
   }
 }

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <limits>
 
 namespace roft::eval {
 
@@ -41,13 +42,14 @@ inline Eigen::Matrix3d fundamental(const Eigen::Matrix3d& E, const Eigen::Matrix
   return K1.inverse().transpose() * E * K0.inverse();
 }
 
-/// sqrt of the Sampson error of the correspondence u0 <-> u1 under F (u1^T F u0 = 0).
+/// sqrt of the Sampson error of the correspondence u0 <-> u1 under F (u1^T F u0 = 0); NaN where it
+/// is undefined (F = 0, e.g. zero baseline, or both points at their epipoles), never a perfect 0.
 inline double sampson_distance(const Eigen::Matrix3d& F, const Eigen::Vector2d& u0, const Eigen::Vector2d& u1) {
   const Eigen::Vector3d a = u0.homogeneous(), b = u1.homogeneous();
   const Eigen::Vector3d Fa = F * a, Ftb = F.transpose() * b;
   const double num = b.dot(Fa);
   const double den = Fa.x() * Fa.x() + Fa.y() * Fa.y() + Ftb.x() * Ftb.x() + Ftb.y() * Ftb.y();
-  return den > 0 ? std::abs(num) / std::sqrt(den) : 0.0;
+  return den > 0 ? std::abs(num) / std::sqrt(den) : std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace roft::eval

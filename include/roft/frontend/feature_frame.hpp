@@ -13,9 +13,9 @@ namespace roft::frontend {
 
 struct FeatureObservation {
   int id = -1;                 ///< unique within a tracker's lifetime, never reused
-  Eigen::Vector2d uv;          ///< pixel in the raw (distorted) image, (0,0) = centre of the top-left pixel
-  Eigen::Vector3d xyz1;        ///< undistorted normalized point (x, y, 1) in the camera frame
-  Eigen::Vector2d velocity;    ///< d(x, y)/dt on the normalized plane, 1/s; zero in a track's first frame
+  Eigen::Vector2d uv = Eigen::Vector2d::Zero();  ///< pixel in the raw (distorted) image, (0,0) = centre of the top-left pixel
+  Eigen::Vector3d xyz1 = Eigen::Vector3d::UnitZ();  ///< undistorted normalized point (x, y, 1) in the camera frame
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  ///< d(x, y)/dt on the normalized plane, 1/s; zero in a track's first frame
   int track_count = 0;         ///< frames this feature has been seen in, including this one (>= 1)
 };
 

@@ -4,7 +4,7 @@
 //   Flow      flow::FlowPolicy        (flow::RaftFlow<raft::RaftSmall>, flow::KltFlow)
 //   Rejector  RejectorPolicy          (KdTreeMotionRejector, FundamentalRansacRejector, Both<A, B>)
 //   Detector  DetectorPolicy          (GfttDetector)
-//   Camera    a camera model with unproject(uv, xyz1) -> bool, width(), height()
+//   Camera    camera::CameraModel       (camera::PinholeRadtan<double>, camera::Equidistant<double>)
 //
 // Per frame t (track(t_ns, image)):
 //   1. optional CLAHE equalization (VINS-Mono's EQUALIZE: clip 3, 8x8 tiles);
@@ -17,6 +17,8 @@
 //   7. each feature is emitted with id, pixel, undistorted normalized point, velocity on the
 //      normalized plane ((xy_t - xy_t-1) / dt, 1/s; zero for new features) and track count.
 // Nothing is dropped silently: stats() counts each reason for the last frame.
+// If a policy throws inside track(), the tracker is left mid-frame (its Flow may be a frame ahead):
+// construct a new one to go on.
 #pragma once
 
 #include <opencv2/imgproc.hpp>
@@ -27,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "roft/camera/camera.hpp"
 #include "roft/core/error.hpp"
 #include "roft/flow/flow_policy.hpp"
 #include "roft/frontend/detector.hpp"
@@ -54,11 +57,12 @@ struct TrackerStats {
   int not_undistorted = 0;  ///< the camera model could not unproject the pixel
   int rejected = 0;         ///< outliers of the rejector
   int too_close = 0;        ///< within min_dist of a longer track
+  int outside_mask = 0;     ///< moved into the zero region of TrackerParams::mask
   int tracked = 0;          ///< carried into frame t
   int detected = 0;         ///< new features
 };
 
-template <flow::FlowPolicy Flow, RejectorPolicy Rejector, DetectorPolicy Detector, class Camera>
+template <flow::FlowPolicy Flow, RejectorPolicy Rejector, DetectorPolicy Detector, camera::CameraModel Camera>
 class FeatureTracker {
  public:
   FeatureTracker(Flow flow, Rejector rejector, Detector detector, Camera camera, const TrackerParams& params = {})
@@ -69,6 +73,9 @@ class FeatureTracker {
     require(p_.mask.empty() || (p_.mask.type() == CV_8UC1 && p_.mask.cols == camera_.width() &&
                                 p_.mask.rows == camera_.height()),
             "FeatureTracker: mask must be CV_8UC1 of the camera's size");
+    require(!p_.equalize || (p_.clahe_clip > 0 && p_.clahe_tiles >= 1),
+            "FeatureTracker: clahe_clip must be > 0 and clahe_tiles >= 1");
+    p_.mask = p_.mask.clone();  // the caller's later edits must not leak in
     if (p_.equalize) clahe_ = cv::createCLAHE(p_.clahe_clip, cv::Size(p_.clahe_tiles, p_.clahe_tiles));
   }
 
@@ -131,16 +138,18 @@ class FeatureTracker {
       if (inlier_[i]) order_.push_back(i);
     std::stable_sort(order_.begin(), order_.end(),
                      [&](std::size_t a, std::size_t b) { return tracks_[a].count > tracks_[b].count; });
-    if (p_.mask.empty())
-      mask_.create(camera_.height(), camera_.width(), CV_8UC1), mask_.setTo(255);
-    else
-      p_.mask.copyTo(mask_);
+    mask_.create(camera_.height(), camera_.width(), CV_8UC1);
+    mask_.setTo(255);
     const double dt = prev_t_ ? 1e-9 * static_cast<double>(t_ns - *prev_t_) : 0.0;
     FeatureFrame out;
     out.timestamp_ns = t_ns;
     next_tracks_.clear();
     for (std::size_t i : order_) {
       const cv::Point c(static_cast<int>(std::lround(cur_px_[i].x())), static_cast<int>(std::lround(cur_px_[i].y())));
+      if (!p_.mask.empty() && p_.mask.at<std::uint8_t>(c) == 0) {
+        ++stats_.outside_mask;
+        continue;
+      }
       if (mask_.at<std::uint8_t>(c) == 0) {
         ++stats_.too_close;
         continue;
@@ -154,10 +163,11 @@ class FeatureTracker {
       out.features.push_back(observation(t, (cur_xy_[i] - prev_xy_[i]) / dt));
     }
     stats_.tracked = static_cast<int>(next_tracks_.size());
+    if (!p_.mask.empty()) mask_.setTo(0, p_.mask == 0);
 
     const int wanted = p_.max_cnt - static_cast<int>(next_tracks_.size());
     if (wanted > 0) {
-      detector_.detect(*img, mask_, wanted, detected_);
+      detector_.detect(*img, mask_, wanted, p_.min_dist, detected_);
       for (const Eigen::Vector2f& px : detected_) {
         Eigen::Vector2d xy;
         if (!in_border(px) || !undistort(px, xy)) continue;

@@ -4,7 +4,9 @@
 // `virtual_focal` (VINS-Mono: 460 px, so the threshold means the same for every camera) and
 // cv::findFundamentalMat(FM_RANSAC, F_threshold 1 px, confidence 0.99) keeps the features whose
 // epipolar distance is under the threshold. Fewer than 8 candidates: nothing is rejected (the
-// 8-point model needs 8). OpenCV's RANSAC uses a fixed seed, so the result is deterministic.
+// 8-point model needs 8). With 8-14 candidates OpenCV 4.6 switches to LMedS, which ignores the
+// threshold (VINS-Mono behaves the same). If no model is found, nothing is rejected and
+// failures() counts it. OpenCV's RANSAC uses a fixed seed, so the result is deterministic.
 #pragma once
 
 #include <opencv2/calib3d.hpp>
@@ -43,19 +45,26 @@ class FundamentalRansacRejector {
       }
     if (index_.size() < 8) return;
     status_.clear();
-    cv::findFundamentalMat(a_, b_, cv::FM_RANSAC, p_.threshold_px, p_.confidence, status_);
-    if (status_.size() != index_.size()) return;  // degenerate configuration: no model, no verdict
+    const cv::Mat F = cv::findFundamentalMat(a_, b_, cv::FM_RANSAC, p_.threshold_px, p_.confidence, status_);
+    // On failure OpenCV returns an empty F and leaves the mask uninitialised: no verdict.
+    if (F.empty() || status_.size() != index_.size()) {
+      ++failures_;
+      return;
+    }
     for (std::size_t t = 0; t < index_.size(); ++t)
       if (!status_[t]) inlier[index_[t]] = 0;
   }
 
   const FundamentalRansacParams& params() const { return p_; }
+  /// Calls in which no fundamental matrix was found (nothing was rejected then).
+  long failures() const { return failures_; }
 
  private:
   FundamentalRansacParams p_;
   std::vector<cv::Point2f> a_, b_;
   std::vector<std::size_t> index_;
   std::vector<std::uint8_t> status_;
+  long failures_ = 0;
 };
 
 static_assert(RejectorPolicy<FundamentalRansacRejector>);

@@ -83,7 +83,7 @@ class KdTreeMotionRejector {
       nb_f_.clear();
       for (std::size_t t = 0; t < found; ++t) {
         if (nn[t] == a || d2[t] > r2) continue;
-        nb_p_.push_back(pts_.xy[nn[t]] - q);
+        nb_p_.push_back((pts_.xy[nn[t]] - q) / p_.radius_px);  // offsets in units of the radius: a well-scaled fit
         nb_f_.push_back(flow(m, index_[nn[t]]));
       }
       if (static_cast<int>(nb_p_.size()) < p_.min_neighbours) continue;
@@ -153,7 +153,7 @@ class KdTreeMotionRejector {
           AtF -= rows_[t] * nb_f_[t].cast<double>().transpose();
         }
       const Eigen::LDLT<Eigen::Matrix3d> ldlt(AtA);
-      if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-9) continue;  // collinear subset
+      if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-6) continue;  // (nearly) collinear subset
       const Eigen::Matrix<float, 2, 3> M = ldlt.solve(AtF).transpose().cast<float>();
       double cost = 0;
       for (std::size_t t = 0; t < k; ++t)
