@@ -155,6 +155,7 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
   long alive_sum = 0;
   std::map<int, int> track_len;  // id -> frames seen
   roft::frontend::FeatureFrame prev;
+  roft::frontend::TrackerStats lost{};  // summed over the frames
   for (int k = 0; k < n; ++k) {
     const auto& e = stream.images[static_cast<std::size_t>(k)];
     const cv::Mat img = cv::imread(e.path, cv::IMREAD_GRAYSCALE);
@@ -163,6 +164,14 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
     roft::frontend::FeatureFrame f = tracker.track(e.t_ns, img);
     track_secs += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     alive_sum += static_cast<long>(f.features.size());
+    const auto& st = tracker.stats();
+    lost.lost_by_flow += st.lost_by_flow;
+    lost.left_image += st.left_image;
+    lost.not_undistorted += st.not_undistorted;
+    lost.rejected += st.rejected;
+    lost.too_close += st.too_close;
+    lost.outside_mask += st.outside_mask;
+    lost.detected += st.detected;
     for (const auto& o : f.features) {
       track_len[o.id] = o.track_count;
       std::snprintf(line, sizeof line, "%lld,%d,%.4f,%.4f,%.8f,%.8f,%.8f,%.8f,%d\n", static_cast<long long>(e.t_ns), o.id,
@@ -184,6 +193,10 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
               "(%d threads) -> %s\n",
               label.c_str(), n, n ? double(alive_sum) / n : 0.0, track_len.empty() ? 0.0 : len_sum / track_len.size(),
               track_len.size(), n ? 1e3 * track_secs / n : 0.0, omp_get_max_threads(), csv_path.c_str());
+  std::printf("  features ended: %d lost by the flow, %d left the image, %d not undistortable, %d rejected, %d too close to "
+              "a longer track, %d outside the mask; %d detected\n",
+              lost.lost_by_flow, lost.left_image, lost.not_undistorted, lost.rejected, lost.too_close, lost.outside_mask,
+              lost.detected);
 }
 
 template <class Camera, class Flow>
