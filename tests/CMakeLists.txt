@@ -143,3 +143,7 @@ if(TARGET bench_raft)
   add_test(NAME bench.smoke COMMAND bench_raft "--benchmark_filter=SparseQuery150|DenseUpsampleThenSample/0|CorrBuild<raft::OnDemandCorr>/3/30"
                                    --benchmark_min_time=0.01)
 endif()
+# --- estimator: configuration ---
+roft_test(test_estimator_config estimator/test_config.cpp)
+target_compile_definitions(test_estimator_config PRIVATE ROFT_EXAMPLES_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
+add_test(NAME estimator.config COMMAND test_estimator_config)
