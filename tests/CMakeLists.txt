@@ -144,6 +144,6 @@ if(TARGET bench_raft)
                                    --benchmark_min_time=0.01)
 endif()
 # --- estimator: configuration ---
-roft_test(test_estimator_config estimator/test_config.cpp)
+roft_test(test_estimator_config estimator/test_config.cpp estimator/test_initial_sfm.cpp)
 target_compile_definitions(test_estimator_config PRIVATE ROFT_EXAMPLES_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
 add_test(NAME estimator.config COMMAND test_estimator_config)
