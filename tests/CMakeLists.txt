@@ -53,7 +53,8 @@ add_test(NAME io COMMAND test_io)
 roft_test(test_camera camera/test_pinhole_radtan.cpp camera/test_equidistant.cpp camera/test_calibration_yaml.cpp)
 add_test(NAME camera COMMAND test_camera)
 # --- dataset readers (include/roft/io: euroc, uma_vi) ---
-roft_test(test_io_datasets io/test_euroc.cpp)
+roft_test(test_io_datasets io/test_euroc.cpp io/test_vins_config.cpp)
+target_compile_definitions(test_io_datasets PRIVATE ROFT_EXAMPLES_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
 add_test(NAME io.datasets COMMAND test_io_datasets)
 # --- front end (include/roft/flow, include/roft/frontend) ---
 roft_test(test_frontend frontend/test_rejectors.cpp frontend/test_feature_tracker.cpp eval/test_epipolar.cpp)
@@ -143,7 +144,12 @@ if(TARGET bench_raft)
   add_test(NAME bench.smoke COMMAND bench_raft "--benchmark_filter=SparseQuery150|DenseUpsampleThenSample/0|CorrBuild<raft::OnDemandCorr>/3/30"
                                    --benchmark_min_time=0.01)
 endif()
-# --- estimator: configuration ---
-roft_test(test_estimator_config estimator/test_config.cpp estimator/test_initial_sfm.cpp)
-target_compile_definitions(test_estimator_config PRIVATE ROFT_EXAMPLES_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
-add_test(NAME estimator.config COMMAND test_estimator_config)
+# --- estimator: vision (include/roft/estimator) ---
+roft_test(test_estimator_vision estimator/test_projection_factor.cpp estimator/test_feature_manager.cpp estimator/test_marginalization.cpp)
+add_test(NAME estimator.vision COMMAND test_estimator_vision)
+# --- estimator: initialization ---
+roft_test(test_estimator_init estimator/test_initial_sfm.cpp estimator/test_initial_alignment.cpp)
+add_test(NAME estimator.init COMMAND test_estimator_init)
+# --- estimator: IMU (include/roft/estimator) ---
+roft_test(test_estimator_imu estimator/test_imu_preintegration.cpp estimator/test_imu_factor.cpp estimator/test_pose_manifold.cpp)
+add_test(NAME estimator.imu COMMAND test_estimator_imu)

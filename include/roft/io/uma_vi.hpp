@@ -21,6 +21,7 @@
 #include "roft/camera/equidistant.hpp"
 #include "roft/camera/pinhole_radtan.hpp"
 #include "roft/core/error.hpp"
+#include "roft/io/vins_config.hpp"
 
 namespace roft::io {
 
@@ -57,52 +58,32 @@ struct UmaViProfile {
 inline UmaViProfile read_uma_vi_profile(const std::string& vins_config_path) {
   using camera::yaml::Document;
   using camera::yaml::Node;
+  // The VINS config reader does the checking (camera, body_T_cam0, noise, ranges); the profile
+  // adds that td is required, that the camera is a pinhole, and records which optional fields
+  // the file states.
   const Document doc = Document::read(vins_config_path);
   const Node& root = doc.root();
-  const Node& calib = doc.at(root, "cam0_calib");
-  std::filesystem::path cam_path = doc.get_string(calib);
-  if (cam_path.is_relative()) cam_path = std::filesystem::path(vins_config_path).parent_path() / cam_path;
-  if (!std::filesystem::exists(cam_path))
-    doc.fail(calib, "names '" + calib.value + "', but " + cam_path.string() + " does not exist");
-  camera::CameraCalibration<camera::PinholeRadtan<double>> cam =
-      camera::read_vins_camera_yaml<camera::PinholeRadtan<double>>(cam_path.string());
-
-  const Node& wn = doc.at(root, "image_width");
-  const Node& hn = doc.at(root, "image_height");
-  if (doc.get_int(wn) != cam.camera.width())
-    doc.fail(wn, "is " + wn.value + ", but " + cam_path.string() + " has image_width " + std::to_string(cam.camera.width()));
-  if (doc.get_int(hn) != cam.camera.height())
-    doc.fail(hn, "is " + hn.value + ", but " + cam_path.string() + " has image_height " +
-                     std::to_string(cam.camera.height()));
-
-  UmaViProfile p{.config_path = vins_config_path,
-                 .camera_path = cam_path.string(),
-                 .camera = cam.camera,
-                 .T_b_c = doc.get_rigid_transform(doc.at(root, "body_T_cam0"))};
-  const auto positive = [&](const char* key) {
-    const Node& n = doc.at(root, key);
-    const double v = doc.get_double(n);
-    if (!(v > 0)) doc.fail(n, "is " + n.value + ", expected a positive value");
-    return v;
-  };
-  p.acc_n = positive("acc_n");
-  p.gyr_n = positive("gyr_n");
-  p.acc_w = positive("acc_w");
-  p.gyr_w = positive("gyr_w");
-  p.g_norm = positive("g_norm");
-  p.td = doc.get_double(doc.at(root, "td"));
-  if (const Node* n = doc.find(root, "estimate_extrinsic")) p.estimate_extrinsic = doc.get_int(*n);
-  if (const Node* n = doc.find(root, "estimate_td")) p.estimate_td = doc.get_bool(*n);
+  doc.at(root, "cam0_calib");
+  doc.at(root, "body_T_cam0");
+  doc.at(root, "td");
+  const VinsConfig c = read_vins_config(vins_config_path);
+  UmaViProfile p{.config_path = c.path,
+                 .camera_path = c.camera_path,
+                 .camera = c.camera<camera::PinholeRadtan<double>>(),
+                 .T_b_c = c.T_b_c};
+  p.acc_n = c.acc_n, p.gyr_n = c.gyr_n, p.acc_w = c.acc_w, p.gyr_w = c.gyr_w, p.g_norm = c.g_norm, p.td = c.td;
+  if (doc.find(root, "estimate_extrinsic")) p.estimate_extrinsic = c.estimate_extrinsic;
+  if (doc.find(root, "estimate_td")) p.estimate_td = c.estimate_td;
   if (const Node* n = doc.find(root, "num_of_cam")) p.num_of_cam = doc.get_int(*n);
   if (const Node* n = doc.find(root, "imu_topic")) p.imu_topic = doc.get_string(*n);
   if (const Node* n = doc.find(root, "image0_topic")) p.image0_topic = doc.get_string(*n);
-  if (const Node* n = doc.find(root, "max_cnt")) p.max_cnt = doc.get_int(*n);
-  if (const Node* n = doc.find(root, "min_dist")) p.min_dist = doc.get_double(*n);
-  if (const Node* n = doc.find(root, "freq")) p.freq = doc.get_double(*n);
-  if (const Node* n = doc.find(root, "F_threshold")) p.F_threshold = doc.get_double(*n);
-  if (const Node* n = doc.find(root, "max_solver_time")) p.max_solver_time = doc.get_double(*n);
-  if (const Node* n = doc.find(root, "max_num_iterations")) p.max_num_iterations = doc.get_int(*n);
-  if (const Node* n = doc.find(root, "keyframe_parallax")) p.keyframe_parallax = doc.get_double(*n);
+  if (doc.find(root, "max_cnt")) p.max_cnt = c.max_cnt;
+  if (doc.find(root, "min_dist")) p.min_dist = c.min_dist;
+  if (doc.find(root, "freq")) p.freq = c.freq;
+  if (doc.find(root, "F_threshold")) p.F_threshold = c.F_threshold;
+  if (doc.find(root, "max_solver_time")) p.max_solver_time = c.max_solver_time;
+  if (doc.find(root, "max_num_iterations")) p.max_num_iterations = c.max_num_iterations;
+  if (doc.find(root, "keyframe_parallax")) p.keyframe_parallax = c.keyframe_parallax;
   return p;
 }
 

@@ -1,4 +1,4 @@
-// roft/estimator/config.hpp — the estimator's configuration from a VINS-Mono / VINS-Fusion YAML.
+// roft/io/vins_config.hpp — a VINS-Mono / VINS-Fusion configuration YAML (the estimator's settings).
 //
 // Both dialects are read:
 //   camera      VINS-Mono: model_type, image_width/height, distortion_ and projection_parameters
@@ -15,6 +15,7 @@
 //               not supported and is an error).
 //   front end   max_cnt (150), min_dist (30), F_threshold (1), equalize (1), flow_back (0), freq (10).
 // Every value is range-checked; errors name the file, the field and its line.
+// Note: like io/uma_vi.hpp, this io/ header builds on camera/ (a config holds a camera model).
 #pragma once
 
 #include <Eigen/Core>
@@ -25,7 +26,7 @@
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/core/error.hpp"
 
-namespace roft::estimator {
+namespace roft::io {
 
 struct VinsConfig {
   std::string path;         ///< the config read
@@ -151,4 +152,4 @@ inline VinsConfig read_vins_config(const std::string& path) {
   return c;
 }
 
-}  // namespace roft::estimator
+}  // namespace roft::io

@@ -6,10 +6,10 @@
 #include <regex>
 
 #include "roft/camera/calibration_yaml.hpp"
-#include "roft/estimator/config.hpp"
+#include "roft/io/vins_config.hpp"
 
 using namespace roft;
-using namespace roft::estimator;
+using namespace roft::io;
 
 namespace {
 const std::string kConfigDir = ROFT_EXAMPLES_CONFIG_DIR;
@@ -34,7 +34,7 @@ std::string replace(std::string s, const std::string& re, const std::string& by)
 }
 }  // namespace
 
-TEST_SUITE("estimator") {
+TEST_SUITE("io") {
 TEST_CASE("the committed EuRoC config: camera and extrinsic as EuRoC's sensor.yaml, VINS-Mono's IMU noise") {
   const VinsConfig c = read_vins_config(kConfigDir + "/euroc_mono_imu.yaml");
   CHECK(c.camera_kind == camera::CameraModelKind::PinholeRadtan);
