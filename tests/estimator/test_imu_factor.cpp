@@ -46,7 +46,7 @@ using estimator::ImuNoise;
 using estimator::ImuNoiseModel;
 using estimator::ImuPreintegration;
 using estimator::PoseManifold;
-namespace so3 = estimator::so3;
+namespace so3 = roft::so3;
 using Vector7 = Eigen::Matrix<double, 7, 1>;
 using Vector9 = Eigen::Matrix<double, 9, 1>;
 using Vector15 = ImuPreintegration::Vector15;

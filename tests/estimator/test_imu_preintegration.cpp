@@ -44,7 +44,7 @@ using namespace roft;
 using estimator::ImuNoise;
 using estimator::ImuNoiseModel;
 using estimator::ImuPreintegration;
-namespace so3 = estimator::so3;
+namespace so3 = roft::so3;
 using Vector9 = Eigen::Matrix<double, 9, 1>;
 using Vector15 = ImuPreintegration::Vector15;
 using Matrix15 = ImuPreintegration::Matrix15;

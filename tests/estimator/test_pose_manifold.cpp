@@ -29,7 +29,7 @@
 
 using namespace roft;
 using estimator::PoseManifold;
-namespace so3 = estimator::so3;
+namespace so3 = roft::so3;
 using Vector7 = Eigen::Matrix<double, 7, 1>;
 using Vector6 = Eigen::Matrix<double, 6, 1>;
 

@@ -51,6 +51,8 @@
 #include <vector>
 
 #include "roft/core/error.hpp"
+#include "roft/core/so3.hpp"
+#include "roft/estimator/pose_manifold.hpp"
 
 namespace roft::estimator {
 
@@ -58,57 +60,7 @@ namespace roft::estimator {
 /// [p, q_xyzw] with the 6-dim tangent (δp, δθ). By default 7-dim blocks are poses, all others Euclidean.
 enum class BlockKind { Euclidean, Pose };
 
-namespace marginalization_detail {
 
-inline Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
-
-/// 4x4 L(q) with q ⊗ r = L(q) r, xyzw order.
-inline Eigen::Matrix4d left_multiplication(const Eigen::Quaterniond& q) {
-  Eigen::Matrix4d L;
-  L.topLeftCorner<3, 3>() = q.w() * Eigen::Matrix3d::Identity() + skew(q.vec());
-  L.topRightCorner<3, 1>() = q.vec();
-  L.bottomLeftCorner<1, 3>() = -q.vec().transpose();
-  L(3, 3) = q.w();
-  return L;
-}
-
-/// 7x6 PlusJacobian of the pose manifold at q: blockdiag(I_3, ½ L(q) [I_3; 0]).
-inline Eigen::Matrix<double, 7, 6> pose_plus_jacobian(const Eigen::Quaterniond& q) {
-  Eigen::Matrix<double, 7, 6> P = Eigen::Matrix<double, 7, 6>::Zero();
-  P.topLeftCorner<3, 3>().setIdentity();
-  P.bottomRightCorner<4, 3>() = 0.5 * left_multiplication(q).leftCols<3>();
-  return P;
-}
-
-/// Log of the rotation of quaternion r = (v, w) (xyzw storage), sign chosen so that w >= 0, and its 3x4
-/// derivative with respect to r's components (through the sign choice).
-inline Eigen::Vector3d quaternion_log(const Eigen::Vector4d& r_in, Eigen::Matrix<double, 3, 4>* J) {
-  const double s = r_in[3] < 0 ? -1.0 : 1.0;
-  const Eigen::Vector3d v = s * r_in.head<3>();
-  const double w = s * r_in[3];
-  const double n2 = v.squaredNorm(), n = std::sqrt(n2);
-  double g, dg_over_n;  // Log = g v;  ∂g/∂n / n
-  if (n < 1e-4) {
-    const double w2 = w * w;
-    g = 2.0 / w * (1.0 - n2 / (3.0 * w2) + n2 * n2 / (5.0 * w2 * w2));
-    dg_over_n = 2.0 / w * (-2.0 / (3.0 * w2) + 4.0 * n2 / (5.0 * w2 * w2));
-  } else {
-    const double a = std::atan2(n, w);
-    g = 2.0 * a / n;
-    dg_over_n = 2.0 * (w / ((n2 + w * w) * n2) - a / (n2 * n));
-  }
-  if (J) {
-    J->leftCols<3>() = s * (g * Eigen::Matrix3d::Identity() + dg_over_n * v * v.transpose());
-    J->col(3) = s * (-2.0 / (n2 + w * w)) * v;
-  }
-  return g * v;
-}
-
-}  // namespace marginalization_detail
 
 /// Collects the residual blocks to marginalize and forms the prior (see the top of the file).
 class MarginalizationInfo {
@@ -200,7 +152,7 @@ class MarginalizationInfo {
       std::vector<Eigen::MatrixXd> Jt(nb);
       for (std::size_t i = 0; i < nb; ++i) {
         Jt[i] = ps[i]->kind == BlockKind::Pose
-                    ? Eigen::MatrixXd(J[i] * marginalization_detail::pose_plus_jacobian(quaternion_of(ps[i]->x0)))
+                    ? Eigen::MatrixXd(J[i] * PoseManifold::plus_jacobian(ps[i]->x0.data()))
                     : Eigen::MatrixXd(J[i]);
       }
       const double sq = r.squaredNorm();
@@ -379,7 +331,7 @@ class MarginalizationFactor : public ceres::CostFunction {
         dx.segment<3>(offsets_[i]) = x.head<3>() - x0_[i].head<3>();
         q0_inv[i] = Eigen::Quaterniond(x0_[i][6], x0_[i][3], x0_[i][4], x0_[i][5]).conjugate();
         const Eigen::Quaterniond q(x[6], x[3], x[4], x[5]);
-        dx.segment<3>(offsets_[i] + 3) = marginalization_detail::quaternion_log((q0_inv[i] * q).coeffs(), &dlog[i]);
+        dx.segment<3>(offsets_[i] + 3) = so3::log_with_jacobian((q0_inv[i] * q).coeffs(), &dlog[i]);
       }
     }
     Eigen::Map<Eigen::VectorXd>(residuals, n) = r0_ + J_ * dx;
@@ -392,7 +344,7 @@ class MarginalizationFactor : public ceres::CostFunction {
       } else {
         Ji.leftCols<3>() = J_.middleCols<3>(offsets_[i]);
         Ji.rightCols<4>() =
-            J_.middleCols<3>(offsets_[i] + 3) * dlog[i] * marginalization_detail::left_multiplication(q0_inv[i]);
+            J_.middleCols<3>(offsets_[i] + 3) * dlog[i] * so3::left_matrix(q0_inv[i]);
       }
     }
     return true;

@@ -46,6 +46,9 @@
 
 #include <cmath>
 
+#include "roft/core/so3.hpp"
+#include "roft/estimator/pose_manifold.hpp"
+
 namespace roft::estimator {
 
 /// VINS-Mono's weight of a normalized-plane residual: a virtual focal length of 460 px over 1.5 px of
@@ -54,26 +57,13 @@ inline constexpr double kProjectionSqrtInfo = 460.0 / 1.5;
 
 namespace projection_detail {
 
-inline Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
-
-/// 3x4: 2 [L(q⁻¹)] rows 0..2 (xyzw): maps an ambient quaternion change to the right-perturbation angle.
-inline Eigen::Matrix<double, 3, 4> quaternion_lift(const Eigen::Quaterniond& q) {
-  Eigen::Matrix<double, 3, 4> L;
-  L.leftCols<3>() = q.w() * Eigen::Matrix3d::Identity() - skew(q.vec());
-  L.col(3) = -q.vec();
-  return 2.0 * L;
-}
-
-/// Writes the row-major 2x7 ambient Jacobian [J_p, J_θ Lift(q)] of a pose block.
+/// Writes the row-major 2x7 ambient Jacobian [J_p, J_θ M(q)] of a pose block, M(q) the quaternion part of
+/// PoseManifold's MinusJacobian (2 [L(q⁻¹)] rows 0..2), so that J_ambient · PlusJacobian = [J_p, J_θ].
 inline void write_pose_jacobian(double* out, const Eigen::Matrix<double, 2, 3>& J_p,
                                 const Eigen::Matrix<double, 2, 3>& J_theta, const Eigen::Quaterniond& q) {
   Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(out);
   J.leftCols<3>() = J_p;
-  J.rightCols<4>() = J_theta * quaternion_lift(q);
+  J.rightCols<4>() = J_theta * PoseManifold::quaternion_minus_jacobian(q);
 }
 
 /// The projection and its Jacobians; `td` null for the factor without time offset (then shift = 0).
@@ -107,14 +97,14 @@ inline bool evaluate(const Eigen::Vector3d& pts_i, const Eigen::Vector3d& pts_j,
   const Eigen::Matrix3d M = R_cb_bwj * R_i * R_bc;  // d P_cj / d P_ci
 
   if (jacobians[0]) {
-    write_pose_jacobian(jacobians[0], reduce * R_cb_bwj, reduce * (-R_cb_bwj * R_i * skew(P_bi)), q_i);
+    write_pose_jacobian(jacobians[0], reduce * R_cb_bwj, reduce * (-R_cb_bwj * R_i * so3::skew(P_bi)), q_i);
   }
   if (jacobians[1]) {
-    write_pose_jacobian(jacobians[1], -reduce * R_cb_bwj, reduce * (R_bc.transpose() * skew(P_bj)), q_j);
+    write_pose_jacobian(jacobians[1], -reduce * R_cb_bwj, reduce * (R_bc.transpose() * so3::skew(P_bj)), q_j);
   }
   if (jacobians[2]) {
     write_pose_jacobian(jacobians[2], reduce * (R_cb_bwj * R_i - R_bc.transpose()),
-                        reduce * (-M * skew(P_ci) + skew(P_cj)), q_bc);
+                        reduce * (-M * so3::skew(P_ci) + so3::skew(P_cj)), q_bc);
   }
   if (jacobians[3]) {
     Eigen::Map<Eigen::Vector2d> J_lambda(jacobians[3]);

@@ -17,17 +17,13 @@
 #include <cmath>
 #include <limits>
 
-namespace roft::eval {
+#include "roft/core/so3.hpp"
 
-inline Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
+namespace roft::eval {
 
 /// E = [t_c1_c0]_x R_c1_c0.
 inline Eigen::Matrix3d essential(const Eigen::Matrix3d& R_c1_c0, const Eigen::Vector3d& t_c1_c0) {
-  return skew(t_c1_c0) * R_c1_c0;
+  return so3::skew(t_c1_c0) * R_c1_c0;
 }
 
 /// K = [fx 0 cx; 0 fy cy; 0 0 1].
