@@ -31,6 +31,7 @@
 #include <set>
 #include <string>
 
+#include "../examples/common/cli.hpp"
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/eval/epipolar.hpp"
 #include "roft/frontend.hpp"
@@ -353,38 +354,18 @@ void section_temporal(const Options& o) {
 
 }  // namespace
 
-int parse_int(const std::string& opt, const std::string& v, int lo) {
-  try {
-    std::size_t used = 0;
-    const int n = std::stoi(v, &used);
-    if (used == v.size() && n >= lo) return n;
-  } catch (const std::exception&) {
-  }
-  std::cerr << "tracker_eval: " << opt << " expects an integer >= " << lo << ", got '" << v << "'\n";
-  std::exit(2);
-}
-
-float parse_scale(const std::string& opt, const std::string& v) {
-  try {
-    std::size_t used = 0;
-    const float x = std::stof(v, &used);
-    if (used == v.size() && x > 0 && x <= 1) return x;
-  } catch (const std::exception&) {
-  }
-  std::cerr << "tracker_eval: " << opt << " expects a number in (0, 1], got '" << v << "'\n";
-  std::exit(2);
-}
+const char* kUsage =
+    "usage: tracker_eval EUROC_DIR [--sections seq,stereo,temporal] [--stereo-pairs N] [--frames N]\n"
+    "                    [--v1-01 DIR] [--mh-01 DIR] [--raft-scale S] [--raft-iters N]\n";
 
 int main(int argc, char** argv) {
+  const roft::examples::Cli cli("tracker_eval", kUsage);
   Options o;
   std::vector<std::string> pos;
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
     auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::cerr << "tracker_eval: " << s << " needs a value\n";
-        std::exit(2);
-      }
+      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
       return argv[++i];
     };
     if (s == "--sections") {
@@ -393,10 +374,8 @@ int main(int argc, char** argv) {
       for (std::size_t p = 0; p <= v.size();) {
         const std::size_t q = std::min(v.find(',', p), v.size());
         const std::string sec = v.substr(p, q - p);
-        if (sec != "seq" && sec != "stereo" && sec != "temporal") {
-          std::cerr << "tracker_eval: unknown section '" << sec << "' (expected seq, stereo, temporal)\n";
-          return 2;
-        }
+        if (sec != "seq" && sec != "stereo" && sec != "temporal")
+          cli.usage_error("unknown section '" + sec + "' (expected seq, stereo, temporal)");
         o.sections.insert(sec);
         p = q + 1;
       }
@@ -405,22 +384,18 @@ int main(int argc, char** argv) {
     } else if (s == "--mh-01") {
       o.mh01 = value();
     } else if (s == "--stereo-pairs") {
-      o.stereo_pairs = parse_int(s, value(), 1);
+      o.stereo_pairs = cli.integer(s, value(), 1);
     } else if (s == "--frames") {
-      o.frames = parse_int(s, value(), 1);
+      o.frames = cli.integer(s, value(), 1);
     } else if (s == "--raft-scale") {
-      o.raft_scale = parse_scale(s, value());
+      o.raft_scale = cli.number<float>(s, value(), 1e-3f, 1.0f, "a number in (0, 1]");
     } else if (s == "--raft-iters") {
-      o.raft_iters = parse_int(s, value(), 1);
+      o.raft_iters = cli.integer(s, value(), 1);
     } else {
       pos.push_back(s);
     }
   }
-  if (pos.size() != 1) {
-    std::cerr << "usage: tracker_eval EUROC_DIR [--sections seq,stereo,temporal] [--stereo-pairs N] [--frames N] "
-                 "[--v1-01 DIR] [--mh-01 DIR] [--raft-scale S] [--raft-iters N]\n";
-    return 2;
-  }
+  if (pos.size() != 1) cli.usage_error("expected one EuRoC folder, got " + std::to_string(pos.size()) + " arguments");
   o.root = pos[0];
   if (o.v101.empty()) o.v101 = o.root + "/V1_01_micro";
   if (o.mh01.empty()) o.mh01 = o.root + "/MH_01_excerpt";

@@ -15,6 +15,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "common/cli.hpp"
 #include "roft/io/flo.hpp"
 #include "roft/io/flow_color.hpp"
 #include "roft/io/image.hpp"
@@ -39,20 +40,7 @@ struct Args {
   int iters = 12, threads = 0;
 };
 
-[[noreturn]] void usage_error(const std::string& msg) {
-  std::cerr << "roft_flow: " << msg << "\n\n" << kUsage;
-  std::exit(2);
-}
-
-int parse_int(const std::string& opt, const std::string& v, int lo) {
-  try {
-    std::size_t used = 0;
-    const int n = std::stoi(v, &used);
-    if (used == v.size() && n >= lo) return n;
-  } catch (const std::exception&) {
-  }
-  usage_error(opt + " expects an integer >= " + std::to_string(lo) + ", got '" + v + "'");
-}
+const roft::examples::Cli cli("roft_flow", kUsage);
 
 Args parse(int argc, char** argv) {
   Args a;
@@ -60,7 +48,7 @@ Args parse(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
     auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage_error(s + " needs a value");
+      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
       return argv[++i];
     };
     if (s == "--help" || s == "-h") {
@@ -69,20 +57,20 @@ Args parse(int argc, char** argv) {
     } else if (s == "--weights") {
       a.weights = value();
     } else if (s == "--iters") {
-      a.iters = parse_int(s, value(), 1);
+      a.iters = cli.integer(s, value(), 1);
     } else if (s == "--out") {
       a.out = value();
     } else if (s == "--flo") {
       a.flo = value();
     } else if (s == "--threads") {
-      a.threads = parse_int(s, value(), 1);
+      a.threads = cli.integer(s, value(), 1);
     } else if (s.rfind("--", 0) == 0) {
-      usage_error("unknown option " + s);
+      cli.usage_error("unknown option " + s);
     } else {
       pos.push_back(s);
     }
   }
-  if (pos.size() != 2) usage_error("expected two images, got " + std::to_string(pos.size()) + " arguments");
+  if (pos.size() != 2) cli.usage_error("expected two images, got " + std::to_string(pos.size()) + " arguments");
   a.img1 = pos[0];
   a.img2 = pos[1];
   return a;

@@ -19,6 +19,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "common/cli.hpp"
 #include "common/progress.hpp"
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/frontend.hpp"
@@ -57,29 +58,7 @@ struct Args {
   bool fb = false, images = true;
 };
 
-[[noreturn]] void usage_error(const std::string& msg) {
-  std::cerr << "roft_track: " << msg << "\n\n" << kUsage;
-  std::exit(2);
-}
-
-template <class T>
-T parse_num(const std::string& opt, const std::string& v, T lo, T hi, const char* what) {
-  try {
-    std::size_t used = 0;
-    const double x = std::stod(v, &used);
-    if (used == v.size() && x >= static_cast<double>(lo) && x <= static_cast<double>(hi) &&
-        (std::is_floating_point_v<T> || x == std::floor(x)))
-      return static_cast<T>(x);
-  } catch (const std::exception&) {
-  }
-  usage_error(opt + " expects " + what + ", got '" + v + "'");
-}
-
-bool parse_onoff(const std::string& opt, const std::string& v) {
-  if (v == "on") return true;
-  if (v == "off") return false;
-  usage_error(opt + " expects on or off, got '" + v + "'");
-}
+const roft::examples::Cli cli("roft_track", kUsage);
 
 Args parse(int argc, char** argv) {
   Args a;
@@ -87,7 +66,7 @@ Args parse(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
     auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage_error(s + " needs a value");
+      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
       return argv[++i];
     };
     if (s == "--help" || s == "-h") {
@@ -95,7 +74,7 @@ Args parse(int argc, char** argv) {
       std::exit(0);
     } else if (s == "--flow") {
       a.flow = value();
-      if (a.flow != "raft" && a.flow != "klt") usage_error("--flow expects raft or klt, got '" + a.flow + "'");
+      if (a.flow != "raft" && a.flow != "klt") cli.usage_error("--flow expects raft or klt, got '" + a.flow + "'");
     } else if (s == "--out") {
       a.out = value();
     } else if (s == "--camera") {
@@ -103,34 +82,34 @@ Args parse(int argc, char** argv) {
     } else if (s == "--rejector") {
       a.rejector = value();
       if (a.rejector != "kdtree" && a.rejector != "fransac" && a.rejector != "both" && a.rejector != "none")
-        usage_error("--rejector expects kdtree, fransac, both or none, got '" + a.rejector + "'");
+        cli.usage_error("--rejector expects kdtree, fransac, both or none, got '" + a.rejector + "'");
     } else if (s == "--weights") {
       a.weights = value();
     } else if (s == "--scale") {
-      a.scale = parse_num<float>(s, value(), 1e-3f, 1.0f, "a number in (0, 1]");
+      a.scale = cli.number<float>(s, value(), 1e-3f, 1.0f, "a number in (0, 1]");
     } else if (s == "--iters") {
-      a.iters = parse_num<int>(s, value(), 1, 1000, "an integer >= 1");
+      a.iters = cli.number<int>(s, value(), 1, 1000, "an integer >= 1");
     } else if (s == "--max-cnt") {
-      a.max_cnt = parse_num<int>(s, value(), 1, 100000, "an integer >= 1");
+      a.max_cnt = cli.number<int>(s, value(), 1, 100000, "an integer >= 1");
     } else if (s == "--min-dist") {
-      a.min_dist = parse_num<double>(s, value(), 0.0, 1e4, "a distance >= 0 in pixels");
+      a.min_dist = cli.number<double>(s, value(), 0.0, 1e4, "a distance >= 0 in pixels");
     } else if (s == "--equalize") {
-      a.equalize = parse_onoff(s, value());
+      a.equalize = cli.onoff(s, value());
     } else if (s == "--fb") {
-      a.fb = parse_onoff(s, value());
+      a.fb = cli.onoff(s, value());
     } else if (s == "--frames") {
-      a.frames = parse_num<int>(s, value(), 1, 1 << 30, "an integer >= 1");
+      a.frames = cli.number<int>(s, value(), 1, 1 << 30, "an integer >= 1");
     } else if (s == "--no-images") {
       a.images = false;
     } else if (s == "--threads") {
-      a.threads = parse_num<int>(s, value(), 1, 1024, "an integer >= 1");
+      a.threads = cli.number<int>(s, value(), 1, 1024, "an integer >= 1");
     } else if (s.rfind("--", 0) == 0) {
-      usage_error("unknown option " + s);
+      cli.usage_error("unknown option " + s);
     } else {
       pos.push_back(s);
     }
   }
-  if (pos.size() != 1) usage_error("expected one dataset folder, got " + std::to_string(pos.size()) + " arguments");
+  if (pos.size() != 1) cli.usage_error("expected one dataset folder, got " + std::to_string(pos.size()) + " arguments");
   a.dataset = pos[0];
   if (a.rejector.empty()) a.rejector = a.flow == "raft" ? "kdtree" : "fransac";
   if (a.equalize < 0) a.equalize = a.flow == "klt";

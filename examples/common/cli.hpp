@@ -1,0 +1,51 @@
+// examples/common/cli.hpp — the command-line conventions of roft's programs: a bad argument prints
+// "PROGRAM: what was expected, got 'value'" and the usage text, and exits with status 2.
+#pragma once
+
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <type_traits>
+
+namespace roft::examples {
+
+class Cli {
+ public:
+  Cli(std::string program, std::string usage) : program_(std::move(program)), usage_(std::move(usage)) {}
+
+  [[noreturn]] void usage_error(const std::string& msg) const {
+    std::cerr << program_ << ": " << msg << "\n\n" << usage_;
+    std::exit(2);
+  }
+
+  /// `v` as a number in [lo, hi] (an integer if T is), or a usage error saying `what` was expected.
+  template <class T>
+  T number(const std::string& opt, const std::string& v, T lo, T hi, const char* what) const {
+    try {
+      std::size_t used = 0;
+      const double x = std::stod(v, &used);
+      if (used == v.size() && x >= static_cast<double>(lo) && x <= static_cast<double>(hi) &&
+          (std::is_floating_point_v<T> || x == std::floor(x)))
+        return static_cast<T>(x);
+    } catch (const std::exception&) {
+    }
+    usage_error(opt + " expects " + what + ", got '" + v + "'");
+  }
+
+  /// An integer >= lo.
+  int integer(const std::string& opt, const std::string& v, int lo) const {
+    return number<int>(opt, v, lo, 1 << 30, ("an integer >= " + std::to_string(lo)).c_str());
+  }
+
+  bool onoff(const std::string& opt, const std::string& v) const {
+    if (v == "on") return true;
+    if (v == "off") return false;
+    usage_error(opt + " expects on or off, got '" + v + "'");
+  }
+
+ private:
+  std::string program_, usage_;
+};
+
+}  // namespace roft::examples
