@@ -139,7 +139,10 @@ if(TARGET tracker_eval)
   set_tests_properties(bench.tracker_eval.smoke PROPERTIES PASS_REGULAR_EXPRESSION "\\| as recorded \\| RAFT-small 12 it \\| [0-9]+ \\| 9[0-9]\\.[0-9] % \\| 0\\.[0-3]")
 endif()
 
-# The benchmark binary runs (a few of its fastest cases; timings are not checked).
+# The benchmark binaries run (a few of their fastest cases; timings are not checked).
+if(TARGET bench_estimator)
+  add_test(NAME bench.estimator.smoke COMMAND bench_estimator --benchmark_min_time=0.01)
+endif()
 if(TARGET bench_raft)
   add_test(NAME bench.smoke COMMAND bench_raft "--benchmark_filter=SparseQuery150|DenseUpsampleThenSample/0|CorrBuild<raft::OnDemandCorr>/3/30"
                                    --benchmark_min_time=0.01)
