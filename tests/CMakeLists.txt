@@ -156,3 +156,6 @@ add_test(NAME estimator.init COMMAND test_estimator_init)
 # --- estimator: IMU (include/roft/estimator) ---
 roft_test(test_estimator_imu estimator/test_imu_preintegration.cpp estimator/test_imu_factor.cpp estimator/test_pose_manifold.cpp)
 add_test(NAME estimator.imu COMMAND test_estimator_imu)
+# --- estimator: sliding window ---
+roft_test(test_estimator_window estimator/test_sliding_window.cpp)
+add_test(NAME estimator.window COMMAND test_estimator_window)
