@@ -17,3 +17,7 @@ target_compile_definitions(tracker_eval PRIVATE ROFT_WEIGHTS_DIR="${PROJECT_SOUR
 
 add_executable(bench_estimator bench_estimator.cpp)
 target_link_libraries(bench_estimator PRIVATE roft::roft roft_build_flags benchmark::benchmark)
+
+add_executable(estimator_real estimator_real.cpp)
+target_link_libraries(estimator_real PRIVATE roft::roft roft_build_flags)
+target_compile_definitions(estimator_real PRIVATE ROFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -139,6 +139,14 @@ if(TARGET tracker_eval)
   set_tests_properties(bench.tracker_eval.smoke PROPERTIES PASS_REGULAR_EXPRESSION "\\| as recorded \\| RAFT-small 12 it \\| [0-9]+ \\| 9[0-9]\\.[0-9] % \\| 0\\.[0-3]")
 endif()
 
+# The estimator on real EuRoC MH_01 with KLT tracks against ground truth (needs shared/'s excerpt;
+# the first 15 s: excitation, initialization and tracking). VINS-Mono scores 0.004 m on the window.
+if(TARGET estimator_real AND EXISTS ${ROFT_SHARED_DIR}/data/euroc/MH_01_excerpt)
+  add_test(NAME bench.estimator_real.mh01 COMMAND estimator_real ${ROFT_SHARED_DIR}/data/euroc/MH_01_excerpt --frames 300)
+  set_tests_properties(bench.estimator_real.mh01 PROPERTIES
+    PASS_REGULAR_EXPRESSION "ATE \\(SE3\\) 0\\.0[0-2][0-9]* m .*Sim3 scale 0\\.9[5-9]|ATE \\(SE3\\) 0\\.0[0-2][0-9]* m .*Sim3 scale 1\\.0[0-4]")
+endif()
+
 # The benchmark binaries run (a few of their fastest cases; timings are not checked).
 if(TARGET bench_estimator)
   add_test(NAME bench.estimator.smoke COMMAND bench_estimator --benchmark_min_time=0.01)

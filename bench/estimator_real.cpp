@@ -1,0 +1,205 @@
+// estimator_real — the sliding-window estimator on real EuRoC data, against ground truth.
+//
+//   estimator_real SEQUENCE_DIR [--config examples/config/euroc_mono_imu.yaml] [--flow klt|raft]
+//                  [--frames N] [--out trajectory.tum]
+//
+// SEQUENCE_DIR is an EuRoC/ASL folder with ground truth (the project's
+// shared/data/euroc/MH_01_excerpt: 15 s of hand-held excitation, then 15 s standing still).
+// Runs FeatureTracker (KLT + CLAHE + F-RANSAC by default, VINS-Mono's front end; or RAFT-small at
+// scale 0.5, 6 iterations, KD-tree rejector) into SlidingWindow<10>, then reports:
+//   initialization: when, and the events before it;
+//   ATE: RMSE of positions after SE3 Umeyama alignment (evo's `evo_ape tum GT EST -a`), and the
+//        Sim3 scale (`-as`) as a check of the metric scale;
+//   gravity: the angle between the estimated and true gravity directions in the body frame;
+//   standstill: the spread of the estimated positions over the last 10 s (camera standing still);
+//   solve time per frame (mean / max).
+// Ground truth: groundtruth.tum beside mav0, or mav0/state_groundtruth_estimate0.
+#include <omp.h>
+
+#include <Eigen/Geometry>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "../examples/common/cli.hpp"
+#include "../examples/common/progress.hpp"
+#include "roft/camera/calibration_yaml.hpp"
+#include "roft/estimator/sliding_window.hpp"
+#include "roft/frontend.hpp"
+#include "roft/io/euroc.hpp"
+#include "roft/io/vins_config.hpp"
+#include "roft/raft/model.hpp"
+
+using namespace roft;
+using Camera = camera::PinholeRadtan<double>;
+
+namespace {
+
+const char* kUsage =
+    "usage: estimator_real SEQUENCE_DIR [--config F] [--flow klt|raft] [--frames N] [--out trajectory.tum]\n";
+
+struct Run {
+  std::vector<estimator::State> states;
+  std::vector<estimator::Event> events;
+  std::vector<double> solve_ms;
+  double track_ms = 0;
+};
+
+template <class Tracker>
+Run run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, int frames) {
+  estimator::SlidingWindow<10> sw(estimator::EstimatorParams::from_config(cfg));
+  Run r;
+  std::size_t imu_next = 0;
+  const auto& images = ds.cameras[0].images;
+  const int n = std::min<int>(frames, static_cast<int>(images.size()));
+  examples::ProgressBar bar("tracking + estimation", n);
+  for (int k = 0; k < n; ++k) {
+    const auto& e = images[static_cast<std::size_t>(k)];
+    // IMU up to (and one past) the frame time, so the estimator can interpolate at it.
+    while (imu_next < ds.imu.size() && ds.imu[imu_next].t_ns <= e.t_ns + 10'000'000) sw.add_imu(ds.imu[imu_next++]);
+    const cv::Mat img = cv::imread(e.path, cv::IMREAD_GRAYSCALE);
+    require(!img.empty(), e.path + ": cannot read image");
+    const auto t0 = std::chrono::steady_clock::now();
+    const frontend::FeatureFrame f = tracker.track(e.t_ns, img);
+    r.track_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (auto s = sw.add_frame(f)) {
+      r.states.push_back(*s);
+      r.solve_ms.push_back(sw.last_solve().solve_ms + sw.last_solve().marginalization_ms);
+    }
+    bar.tick(k + 1);
+  }
+  r.events = sw.events();
+  r.track_ms /= n;
+  return r;
+}
+
+/// Ground-truth pose at t (linear / slerp between the two nearest samples, <= 20 ms apart).
+bool gt_at(const std::vector<GroundTruthState>& gt, std::int64_t t, Eigen::Vector3d& p, Eigen::Quaterniond& q) {
+  auto it = std::lower_bound(gt.begin(), gt.end(), t, [](const GroundTruthState& s, std::int64_t x) { return s.t_ns < x; });
+  if (it == gt.end() || it == gt.begin()) return false;
+  const auto& b = *it;
+  const auto& a = *(it - 1);
+  if (b.t_ns - a.t_ns > 20'000'000) return false;
+  const double s = double(t - a.t_ns) / double(b.t_ns - a.t_ns);
+  p = (1 - s) * a.p_w_b + s * b.p_w_b;
+  q = a.q_w_b.slerp(s, b.q_w_b);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const examples::Cli cli("estimator_real", kUsage);
+  std::string dir, config = ROFT_SOURCE_DIR "/examples/config/euroc_mono_imu.yaml", flow = "klt", out;
+  int frames = 1 << 30;
+  for (int i = 1; i < argc; ++i) {
+    const std::string s = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
+      return argv[++i];
+    };
+    if (s == "--config") config = value();
+    else if (s == "--flow") {
+      flow = value();
+      if (flow != "klt" && flow != "raft") cli.usage_error("--flow expects klt or raft, got '" + flow + "'");
+    } else if (s == "--frames") frames = cli.integer(s, value(), 1);
+    else if (s == "--out") out = value();
+    else if (s.rfind("--", 0) == 0) cli.usage_error("unknown option " + s);
+    else if (dir.empty()) dir = s;
+    else cli.usage_error("one sequence folder expected");
+  }
+  if (dir.empty()) cli.usage_error("no sequence folder");
+  try {
+    const io::EurocDataset ds = io::read_euroc(dir, [] {
+      io::ReadPolicy p;
+      p.on_warning = [](const std::string&) {};
+      return p;
+    }());
+    require(!ds.groundtruth.empty(), dir + ": no ground truth");
+    const io::VinsConfig cfg = io::read_vins_config(config);
+    const Camera cam = cfg.camera<Camera>();
+    frontend::TrackerParams tp;
+    tp.max_cnt = cfg.max_cnt;
+    tp.min_dist = cfg.min_dist;
+    Run r;
+    if (flow == "klt") {
+      tp.equalize = cfg.equalize;
+      frontend::FundamentalRansacParams fp;
+      fp.threshold_px = cfg.F_threshold;
+      frontend::FeatureTracker<flow::KltFlow, frontend::FundamentalRansacRejector, frontend::GfttDetector, Camera> t(
+          flow::KltFlow{}, frontend::FundamentalRansacRejector(fp), {}, cam, tp);
+      r = run(t, ds, cfg, frames);
+    } else {
+      tp.equalize = false;
+      raft::VideoOptions vo;
+      vo.scale = 0.5f;
+      vo.iters = 6;
+      frontend::FeatureTracker<flow::RaftFlow<raft::RaftSmall>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
+          flow::RaftFlow<raft::RaftSmall>(ROFT_SOURCE_DIR "/weights/raft-small.safetensors", vo), {}, {}, cam, tp);
+      r = run(t, ds, cfg, frames);
+    }
+    for (const auto& e : r.events) {
+      const char* kind[] = {"init failed", "initialized", "reset", "frame dropped"};
+      std::printf("  event at %.3f s: %s: %s\n", 1e-9 * double(e.t_ns - ds.cameras[0].images[0].t_ns),
+                  kind[static_cast<int>(e.kind)], e.what.c_str());
+    }
+    require(!r.states.empty(), "the estimator never initialized");
+    // Associate and align.
+    std::vector<Eigen::Vector3d> est, ref;
+    std::vector<std::size_t> idx;
+    double g_err_max = 0;
+    for (std::size_t i = 0; i < r.states.size(); ++i) {
+      Eigen::Vector3d p;
+      Eigen::Quaterniond q;
+      if (!gt_at(ds.groundtruth, r.states[i].t_ns, p, q)) continue;
+      est.push_back(r.states[i].p_w_b);
+      ref.push_back(p);
+      idx.push_back(i);
+      // Gravity in the body frame: estimated world is gravity-aligned (z up), so is EuRoC's.
+      const Eigen::Vector3d g_est = r.states[i].q_w_b.inverse() * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d g_ref = q.inverse() * Eigen::Vector3d::UnitZ();
+      g_err_max = std::max(g_err_max, std::acos(std::clamp(g_est.dot(g_ref), -1.0, 1.0)) * 180 / M_PI);
+    }
+    const int m = static_cast<int>(est.size());
+    // Dynamic-size matrices: GCC 12 warns (falsely, -Warray-bounds) inside Eigen's fixed-3 umeyama.
+    Eigen::MatrixXd E(3, m), G(3, m);
+    for (int i = 0; i < m; ++i) E.col(i) = est[i], G.col(i) = ref[i];
+    const Eigen::MatrixXd T_se3 = Eigen::umeyama(E, G, false), T_sim3 = Eigen::umeyama(E, G, true);
+    const Eigen::MatrixXd A = (T_se3.topLeftCorner(3, 3) * E).colwise() + T_se3.topRightCorner(3, 1).col(0);
+    const double sq = (A - G).squaredNorm();
+    const double det = Eigen::Matrix3d(T_sim3.topLeftCorner(3, 3)).determinant();
+    const double scale = det > 0 ? std::cbrt(det) : 0;
+    // Standstill: the last 10 s of the sequence.
+    const std::int64_t t_end = r.states.back().t_ns;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    int ns = 0;
+    for (const auto& s : r.states)
+      if (s.t_ns >= t_end - 10'000'000'000LL) mean += s.p_w_b, ++ns;
+    mean /= std::max(ns, 1);
+    double spread = 0;
+    for (const auto& s : r.states)
+      if (s.t_ns >= t_end - 10'000'000'000LL) spread = std::max(spread, (s.p_w_b - mean).norm());
+    double sum_ms = 0, max_ms = 0;
+    for (double t : r.solve_ms) sum_ms += t, max_ms = std::max(max_ms, t);
+    std::printf("%s tracker, %s: %zu states (first at %.2f s), ATE (SE3) %.4f m over %d poses, Sim3 scale %.4f, "
+                "gravity error max %.2f deg, standstill spread (last 10 s) %.4f m, solve %.1f ms mean / %.1f max, "
+                "tracking %.1f ms per frame\n",
+                flow.c_str(), dir.c_str(), r.states.size(),
+                1e-9 * double(r.states.front().t_ns - ds.cameras[0].images[0].t_ns), std::sqrt(sq / m), m, scale,
+                g_err_max, spread, sum_ms / r.solve_ms.size(), max_ms, r.track_ms);
+    if (!out.empty()) {
+      std::vector<StampedPose> poses;
+      for (const auto& s : r.states) poses.push_back({s.t_ns, s.p_w_b, s.q_w_b});
+      io::write_tum_trajectory(out, poses);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "estimator_real: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
