@@ -27,7 +27,8 @@ function(roft_test name)
   target_compile_definitions(${name} PRIVATE
     ROFT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights"
-    ROFT_GENERATED_DIR="${ROFT_GENERATED_DIR}")
+    ROFT_GENERATED_DIR="${ROFT_GENERATED_DIR}"
+    ROFT_SHARED_DIR="${ROFT_SHARED_DIR}")
 endfunction()
 
 roft_test(test_core core/test_tensor.cpp)

@@ -24,6 +24,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using test::error_of;
+using test::contains;
+
 std::string euroc_cam(int i) {
   return test::data_dir() + "/euroc/V1_01_mini/mav0/cam" + std::to_string(i) + "/sensor.yaml";
 }
@@ -53,27 +56,12 @@ struct TempDir {
 
 /// The text of a file with `from` replaced by `to` (which must occur).
 std::string edited(const std::string& path, const std::string& from, const std::string& to) {
-  std::ifstream f(path, std::ios::binary);
-  std::string s((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::string s = test::read_text(path);
   const auto i = s.find(from);
   REQUIRE_MESSAGE(i != std::string::npos, "'" << from << "' not in " << path);
   s.replace(i, from.size(), to);
   return s;
 }
-
-/// The message of the roft::Error that `f` throws ("" if none).
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-/// doctest::Contains for a std::string (it takes doctest::String).
-doctest::Contains contains(const std::string& s) { return doctest::Contains(s.c_str()); }
 
 bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 

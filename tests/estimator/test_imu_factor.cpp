@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "../numerical_jacobian.hpp"
+#include "../test_support.hpp"
 #include "imu_synthetic.hpp"
 #include "roft/core/error.hpp"
 #include "roft/estimator/imu_factor.hpp"
@@ -54,7 +55,7 @@ using Matrix15 = ImuPreintegration::Matrix15;
 
 namespace {
 
-doctest::Contains contains(const std::string& s) { return doctest::Contains(s.c_str()); }
+using test::contains;
 
 const Eigen::Vector3d kGravity(0, 0, -9.81);
 

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "../numerical_jacobian.hpp"
+#include "../test_support.hpp"
 #include "imu_synthetic.hpp"
 #include "roft/core/error.hpp"
 #include "roft/estimator/imu_preintegration.hpp"
@@ -51,7 +52,8 @@ using Matrix15 = ImuPreintegration::Matrix15;
 
 namespace {
 
-doctest::Contains contains(const std::string& s) { return doctest::Contains(s.c_str()); }
+using test::shared_dir;
+using test::contains;
 
 const Eigen::Vector3d kGravity(0, 0, -9.81);
 
@@ -198,11 +200,6 @@ void print_comparison(const char* what, const CovarianceComparison& c) {
 }
 
 // ---- EuRoC V1_02 ------------------------------------------------------------------------------
-
-std::string shared_dir() {
-  if (const char* env = std::getenv("ROFT_SHARED_DIR"); env && *env) return env;
-  return std::string(ROFT_TEST_DATA_DIR) + "/../../../shared";
-}
 
 struct WindowStatistic {
   int windows = 0;

@@ -22,29 +22,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using test::shared_dir;
+using test::read_text;
+using test::error_of;
+using test::contains;
+
 bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
-doctest::Contains contains(const std::string& s) { return doctest::Contains(s.c_str()); }
 
 std::string mini_dir() { return test::data_dir() + "/euroc/V1_01_mini"; }
 
-/// The project's shared/ folder: the ROFT_SHARED_DIR define, else the environment variable, else
-/// ../shared beside the source tree; "" if none exists.
-std::string shared_dir() {
-  std::string d;
-#ifdef ROFT_SHARED_DIR
-  d = ROFT_SHARED_DIR;
-#endif
-  if (d.empty())
-    if (const char* e = std::getenv("ROFT_SHARED_DIR")) d = e;
-  if (d.empty()) d = test::data_dir() + "/../../../shared";
-  std::error_code ec;
-  return fs::is_directory(fs::path(d) / "data" / "euroc", ec) ? fs::path(d).lexically_normal().string() : "";
-}
-
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-}
 void write_text(const fs::path& p, const std::string& s) {
   fs::create_directories(p.parent_path());
   std::ofstream f(p, std::ios::binary);
@@ -61,17 +47,6 @@ std::string join(const std::vector<std::string>& lines, const char* eol = "\n") 
   std::string s;
   for (const auto& l : lines) s += l + eol;
   return s;
-}
-
-/// The message of the roft::Error that `f` throws ("" if it throws none).
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 /// A temporary copy of V1_01_mini: the real CSV and YAML files, and empty placeholders for the

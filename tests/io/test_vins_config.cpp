@@ -7,6 +7,7 @@
 
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/io/vins_config.hpp"
+#include "../test_support.hpp"
 
 using namespace roft;
 using namespace roft::io;
@@ -15,10 +16,6 @@ namespace {
 const std::string kConfigDir = ROFT_EXAMPLES_CONFIG_DIR;
 const std::string kData = ROFT_TEST_DATA_DIR;
 
-std::string slurp(const std::string& p) {
-  std::ifstream f(p);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
 /// A copy of `text` written as NAME in a fresh temp folder (with the camera file beside it).
 std::string write_temp(const std::string& name, const std::string& text) {
   const auto dir = std::filesystem::temp_directory_path() / "roft_test_config";
@@ -66,7 +63,7 @@ TEST_CASE("the committed UMA-VI config (VINS-Fusion dialect, cam0_calib beside i
 }
 
 TEST_CASE("VINS-Mono's extrinsicRotation / extrinsicTranslation give the same T_b_c") {
-  std::string text = slurp(kConfigDir + "/euroc_mono_imu.yaml");
+  std::string text = test::read_text(kConfigDir + "/euroc_mono_imu.yaml");
   text = replace(text, R"(body_T_cam0:[^\]]*\])",
                  "extrinsicRotation: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
                  "   data: [0.0148655429818, -0.999880929698, 0.00414029679422,\n"
@@ -80,8 +77,8 @@ TEST_CASE("VINS-Mono's extrinsicRotation / extrinsicTranslation give the same T_
 }
 
 TEST_CASE("bad configs are refused with the file, the field and the line") {
-  const std::string euroc = slurp(kConfigDir + "/euroc_mono_imu.yaml");
-  const std::string uma = slurp(kConfigDir + "/umavi_cam2_mono_imu.yaml");
+  const std::string euroc = test::read_text(kConfigDir + "/euroc_mono_imu.yaml");
+  const std::string uma = test::read_text(kConfigDir + "/umavi_cam2_mono_imu.yaml");
   struct Case {
     const char* what;
     std::string text;
