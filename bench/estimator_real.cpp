@@ -30,6 +30,7 @@
 #include "../examples/common/progress.hpp"
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/estimator/sliding_window.hpp"
+#include "roft/eval/interpolate_pose.hpp"
 #include "roft/frontend.hpp"
 #include "roft/io/euroc.hpp"
 #include "roft/io/vins_config.hpp"
@@ -76,19 +77,6 @@ Run run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg,
   r.events = sw.events();
   r.track_ms /= n;
   return r;
-}
-
-/// Ground-truth pose at t (linear / slerp between the two nearest samples, <= 20 ms apart).
-bool gt_at(const std::vector<GroundTruthState>& gt, std::int64_t t, Eigen::Vector3d& p, Eigen::Quaterniond& q) {
-  auto it = std::lower_bound(gt.begin(), gt.end(), t, [](const GroundTruthState& s, std::int64_t x) { return s.t_ns < x; });
-  if (it == gt.end() || it == gt.begin()) return false;
-  const auto& b = *it;
-  const auto& a = *(it - 1);
-  if (b.t_ns - a.t_ns > 20'000'000) return false;
-  const double s = double(t - a.t_ns) / double(b.t_ns - a.t_ns);
-  p = (1 - s) * a.p_w_b + s * b.p_w_b;
-  q = a.q_w_b.slerp(s, b.q_w_b);
-  return true;
 }
 
 }  // namespace
@@ -154,9 +142,10 @@ int main(int argc, char** argv) {
     std::vector<std::size_t> idx;
     double g_err_max = 0;
     for (std::size_t i = 0; i < r.states.size(); ++i) {
-      Eigen::Vector3d p;
-      Eigen::Quaterniond q;
-      if (!gt_at(ds.groundtruth, r.states[i].t_ns, p, q)) continue;
+      const auto T = eval::interpolate_pose(ds.groundtruth, r.states[i].t_ns, 20'000'000);
+      if (!T) continue;
+      const Eigen::Vector3d p = T->translation();
+      const Eigen::Quaterniond q(T->linear());
       est.push_back(r.states[i].p_w_b);
       ref.push_back(p);
       idx.push_back(i);

@@ -34,6 +34,7 @@
 #include "../examples/common/cli.hpp"
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/eval/epipolar.hpp"
+#include "roft/eval/interpolate_pose.hpp"
 #include "roft/frontend.hpp"
 #include "roft/io/euroc.hpp"
 #include "roft/raft/model.hpp"
@@ -232,28 +233,6 @@ void section_stereo(const Options& o) {
 
 // ---- temporal ----------------------------------------------------------------------------------
 
-/// Body pose at t by linear interpolation / slerp of the ground truth (t within its span).
-bool gt_pose(const std::vector<GroundTruthState>& gt, std::int64_t t, Eigen::Isometry3d& T_w_b) {
-  auto it = std::lower_bound(gt.begin(), gt.end(), t, [](const GroundTruthState& s, std::int64_t x) { return s.t_ns < x; });
-  if (it == gt.end() || it == gt.begin()) {
-    if (it != gt.end() && it->t_ns == t) {
-      T_w_b = Eigen::Isometry3d::Identity();
-      T_w_b.linear() = it->q_w_b.toRotationMatrix();
-      T_w_b.translation() = it->p_w_b;
-      return true;
-    }
-    return false;
-  }
-  const auto& b = *it;
-  const auto& a = *(it - 1);
-  if (b.t_ns - a.t_ns > 50'000'000) return false;  // a gap in the ground truth
-  const double s = double(t - a.t_ns) / double(b.t_ns - a.t_ns);
-  T_w_b = Eigen::Isometry3d::Identity();
-  T_w_b.linear() = a.q_w_b.slerp(s, b.q_w_b).toRotationMatrix();
-  T_w_b.translation() = (1 - s) * a.p_w_b + s * b.p_w_b;
-  return true;
-}
-
 struct TemporalAcc {
   std::vector<double> err;
   long pairs = 0, matched = 0, good = 0;
@@ -282,9 +261,9 @@ TemporalAcc temporal_run(Tracker tracker, const io::EurocDataset& ds, const Came
     const auto t0 = Clock::now();
     frontend::FeatureFrame f = tracker.track(e.t_ns, img);
     acc.secs += std::chrono::duration<double>(Clock::now() - t0).count();
-    Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
-    const bool have_pose = gt_pose(ds.groundtruth, e.t_ns, T_w_b);
-    const Eigen::Isometry3d T_w_c = T_w_b * T_b_c;
+    const auto T_w_b = eval::interpolate_pose(ds.groundtruth, e.t_ns, 50'000'000);
+    const bool have_pose = T_w_b.has_value();
+    const Eigen::Isometry3d T_w_c = T_w_b.value_or(Eigen::Isometry3d::Identity()) * T_b_c;
     if (k > 0 && have_pose && prev_pose) {
       const Eigen::Isometry3d T_c1_c0 = T_w_c.inverse() * T_w_c_prev;
       if (T_c1_c0.translation().norm() >= 0.01) {
