@@ -207,15 +207,16 @@ void with_flow(const Camera& cam, const roft::io::CameraStream& stream, const Ar
   roft::raft::VideoOptions vo;
   vo.scale = a.scale;
   vo.iters = a.iters;
-  const auto meta = roft::io::SafetensorsFile::read(a.weights).metadata();
+  const auto weights = roft::io::SafetensorsFile::read(a.weights);  // read once: metadata, then the model
+  const auto& meta = weights.metadata();
   const auto it = meta.find("architecture");
   const std::string arch = it == meta.end() ? "raft-small" : it->second;
   char label[128];
   std::snprintf(label, sizeof label, "%s scale %.2g, %d iterations", arch.c_str(), a.scale, a.iters);
   if (arch == "raft-small")
-    with_rejector(roft::flow::RaftFlow<roft::raft::RaftSmall>(a.weights, vo), cam, stream, a, label);
+    with_rejector(roft::flow::RaftFlow<roft::raft::RaftSmall>(weights, vo), cam, stream, a, label);
   else if (arch == "raft-large")
-    with_rejector(roft::flow::RaftFlow<roft::raft::RaftLarge>(a.weights, vo), cam, stream, a, label);
+    with_rejector(roft::flow::RaftFlow<roft::raft::RaftLarge>(weights, vo), cam, stream, a, label);
   else
     throw roft::Error(a.weights + ": unknown architecture '" + arch + "' in metadata (expected raft-small or raft-large)");
 }

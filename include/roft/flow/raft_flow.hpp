@@ -13,6 +13,7 @@
 
 #include "roft/flow/flow_policy.hpp"
 #include "roft/io/image.hpp"
+#include "roft/io/safetensors.hpp"
 #include "roft/raft/model.hpp"
 #include "roft/raft/video.hpp"
 
@@ -24,6 +25,10 @@ class RaftFlow {
   /// Loads the model from roft's safetensors weights (see weights_tools/convert_checkpoint.py).
   explicit RaftFlow(const std::string& weights_path, const raft::VideoOptions& options = {})
       : model_(std::make_unique<Model>(weights_path)), video_(std::make_unique<raft::VideoFlow<Model>>(*model_, options)),
+        options_(options) {}
+  /// From weights already read (e.g. to look at their metadata first).
+  explicit RaftFlow(const io::SafetensorsFile& weights, const raft::VideoOptions& options = {})
+      : model_(std::make_unique<Model>(weights)), video_(std::make_unique<raft::VideoFlow<Model>>(*model_, options)),
         options_(options) {}
 
   void reset(const cv::Mat& first) {
