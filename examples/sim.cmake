@@ -1,0 +1,4 @@
+# roft_simulate (issue 3): include()d from examples/CMakeLists.txt.
+add_executable(roft_simulate roft_simulate.cpp)
+target_link_libraries(roft_simulate PRIVATE roft::roft roft_build_flags)
+target_compile_definitions(roft_simulate PRIVATE ROFT_SCENARIOS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")

@@ -1,0 +1,31 @@
+# The sequence generator (include/roft/sim, issue 3). include()d from tests/CMakeLists.txt, so the
+# paths here are relative to tests/ and ROFT_TEST_DATA_DIR is tests/data.
+roft_test(test_sim sim/test_trajectory.cpp sim/test_imu_synthesizer.cpp sim/test_renderer.cpp sim/test_lighting.cpp sim/test_flow_vs_raft.cpp sim/test_scenario_asl.cpp sim/test_presets.cpp)
+target_compile_definitions(test_sim PRIVATE
+  ROFT_SIM_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/examples/scenarios"
+  ROFT_SIM_SCRATCH_DIR="${CMAKE_CURRENT_BINARY_DIR}/sim_scratch")
+add_test(NAME sim COMMAND test_sim)
+
+# The roft_simulate program: a short random sequence, --help, and its errors (exit status and message).
+if(TARGET roft_simulate)
+  set(_simout ${CMAKE_CURRENT_BINARY_DIR}/roft_simulate_out)
+  add_test(NAME examples.roft_simulate.random
+           COMMAND sh -c "rm -rf '${_simout}' && $<TARGET_FILE:roft_simulate> --preset normal --random 3 --duration 0.5 --seed 2 --depth on --out '${_simout}' && test $(wc -l < '${_simout}/mav0/cam0/data.csv') -eq 12 && test $(wc -l < '${_simout}/mav0/imu0/data.csv') -eq 102 && test $(ls '${_simout}/mav0/depth0/data' | wc -l) -eq 11")
+  set_tests_properties(examples.roft_simulate.random PROPERTIES PASS_REGULAR_EXPRESSION "11 frames, 101 IMU samples, 0\\.0-0\\.5 s.*frames/s")
+  add_test(NAME examples.roft_simulate.help COMMAND roft_simulate --help)
+  set_tests_properties(examples.roft_simulate.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_simulate --preset NAME")
+  add_test(NAME examples.roft_simulate.bad_preset COMMAND sh -c "$<TARGET_FILE:roft_simulate> --preset foggy --random 1 --out x; echo rc=$?")
+  set_tests_properties(examples.roft_simulate.bad_preset PROPERTIES PASS_REGULAR_EXPRESSION "--preset expects normal, textureless, lighting, dark or aggressive, got 'foggy'.*rc=2")
+  add_test(NAME examples.roft_simulate.two_trajectories COMMAND sh -c "$<TARGET_FILE:roft_simulate> --preset normal --random 1 --trajectory a.csv --out x; echo rc=$?")
+  set_tests_properties(examples.roft_simulate.two_trajectories PROPERTIES PASS_REGULAR_EXPRESSION "give one of --trajectory FILE or --random SEED.*rc=2")
+  add_test(NAME examples.roft_simulate.missing_trajectory COMMAND sh -c "$<TARGET_FILE:roft_simulate> --preset normal --trajectory /nonexistent/gt.csv --out x; echo rc=$?")
+  set_tests_properties(examples.roft_simulate.missing_trajectory PROPERTIES PASS_REGULAR_EXPRESSION "roft_simulate: /nonexistent/gt.csv.*rc=1")
+  add_test(NAME examples.roft_simulate.missing_scenario COMMAND sh -c "$<TARGET_FILE:roft_simulate> --scenario /nonexistent/s.json --random 1 --out x; echo rc=$?")
+  set_tests_properties(examples.roft_simulate.missing_scenario PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/s.json: cannot open the scenario file.*rc=1")
+  add_test(NAME examples.roft_simulate.bad_trajectory COMMAND sh -c "printf '1403638519492829440,1,2,3\\n' > '${CMAKE_CURRENT_BINARY_DIR}/bad_gt.csv' && $<TARGET_FILE:roft_simulate> --preset normal --trajectory '${CMAKE_CURRENT_BINARY_DIR}/bad_gt.csv' --out x; echo rc=$?")
+  set_tests_properties(examples.roft_simulate.bad_trajectory PROPERTIES PASS_REGULAR_EXPRESSION "bad_gt.csv:1: expected 17 comma-separated numbers.*got 4.*rc=1")
+  add_test(NAME examples.roft_simulate.short_trajectory COMMAND sh -c "printf '1000,1,2,3,1,0,0,0\\n' > '${CMAKE_CURRENT_BINARY_DIR}/short_gt.csv' && $<TARGET_FILE:roft_simulate> --preset normal --trajectory '${CMAKE_CURRENT_BINARY_DIR}/short_gt.csv' --out x; echo rc=$?")
+  set_tests_properties(examples.roft_simulate.short_trajectory PROPERTIES PASS_REGULAR_EXPRESSION "short_gt.csv: Trajectory::fit: 1 poses, expected at least 2.*rc=1")
+  add_test(NAME examples.roft_simulate.bad_start COMMAND sh -c "$<TARGET_FILE:roft_simulate> --preset normal --random 1 --start -3 --out x; echo rc=$?")
+  set_tests_properties(examples.roft_simulate.bad_start PROPERTIES PASS_REGULAR_EXPRESSION "--start expects a time >= 0 in seconds, got '-3'.*rc=2")
+endif()
