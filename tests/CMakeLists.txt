@@ -168,3 +168,48 @@ add_test(NAME estimator.imu COMMAND test_estimator_imu)
 # --- estimator: sliding window ---
 roft_test(test_estimator_window estimator/test_sliding_window.cpp)
 add_test(NAME estimator.window COMMAND test_estimator_window)
+
+# --- sequence generator (include/roft/sim, issue 3) and trajectory evaluation (include/roft/eval) ---
+# sim/CMakeLists.txt is include()d, not add_subdirectory()'d: roft_test() and the source paths in it
+# are relative to tests/ (write `roft_test(test_sim sim/test_x.cpp)`), and ROFT_TEST_DATA_DIR stays tests/data.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/eval_metrics.cmake)
+  include(eval_metrics.cmake)
+endif()
+# The window against a full batch solution, with and without marginalization; online td / extrinsic.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/estimator/test_window_consistency.cpp)
+  roft_test(test_estimator_consistency estimator/test_window_consistency.cpp)
+  add_test(NAME estimator.consistency COMMAND test_estimator_consistency)
+endif()
+# --- the composition (include/roft/pipeline) ---
+roft_test(test_pipeline pipeline/test_odometry.cpp)
+add_test(NAME pipeline COMMAND test_pipeline)
+# roft_vio (issue 7) on the bundled real EuRoC MH_01 excerpt, both trackers, and its bad inputs.
+if(TARGET roft_vio)
+  set(_mh01 ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/MH_01_10s)
+  set(_vout ${CMAKE_CURRENT_BINARY_DIR}/roft_vio)
+  add_test(NAME examples.roft_vio.klt
+           COMMAND sh -c "rm -rf '${_vout}_klt' && $<TARGET_FILE:roft_vio> --tracker klt --out '${_vout}_klt' && for f in trajectory.tum trajectory.csv frames.csv events.txt metrics.json trajectory_xy.png ate_over_time.png; do test -s '${_vout}_klt/'$f || exit 1; done && test $(wc -l < '${_vout}_klt/frames.csv') -eq 201")
+  # VINS-Mono's published run scores 0.004-0.005 m (SE3) over this window; the bound is 0.02 m (issue 7).
+  set_tests_properties(examples.roft_vio.klt PROPERTIES PASS_REGULAR_EXPRESSION
+    "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  add_test(NAME examples.roft_vio.raft
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames 120 --out ${_vout}_raft)
+  set_tests_properties(examples.roft_vio.raft PROPERTIES PASS_REGULAR_EXPRESSION
+    "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  add_test(NAME examples.roft_vio.help COMMAND roft_vio --help)
+  set_tests_properties(examples.roft_vio.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_vio")
+  add_test(NAME examples.roft_vio.bad_tracker COMMAND sh -c "$<TARGET_FILE:roft_vio> --tracker orb; echo rc=$?")
+  set_tests_properties(examples.roft_vio.bad_tracker PROPERTIES PASS_REGULAR_EXPRESSION "--tracker expects raft or klt, got 'orb'.*rc=2")
+  add_test(NAME examples.roft_vio.no_imu
+           COMMAND sh -c "rm -rf '${_vout}_noimu' && mkdir -p '${_vout}_noimu/mav0' && ln -s '${_mh01}/mav0/cam0' '${_vout}_noimu/mav0/cam0' && $<TARGET_FILE:roft_vio> --dataset '${_vout}_noimu' --out '${_vout}_noimu/out'; echo rc=$?")
+  set_tests_properties(examples.roft_vio.no_imu PROPERTIES PASS_REGULAR_EXPRESSION "imu0/data.csv: missing \\(imu0 is mandatory\\).*rc=1")
+  add_test(NAME examples.roft_vio.wrong_image_size
+           COMMAND sh -c "sed 's/^image_width: 752/image_width: 640/' '${PROJECT_SOURCE_DIR}/examples/config/euroc_mono_imu.yaml' > '${_vout}_640.yaml' && $<TARGET_FILE:roft_vio> --tracker klt --frames 3 --config '${_vout}_640.yaml' --out '${_vout}_640'; echo rc=$?")
+  set_tests_properties(examples.roft_vio.wrong_image_size PROPERTIES PASS_REGULAR_EXPRESSION "image is 752x480, the config .* says 640x480.*rc=1")
+  add_test(NAME examples.roft_vio.unsorted
+           COMMAND sh -c "rm -rf '${_vout}_unsorted' && mkdir -p '${_vout}_unsorted/mav0/cam0' && ln -s '${_mh01}/mav0/imu0' '${_vout}_unsorted/mav0/imu0' && ln -s '${_mh01}/mav0/cam0/data' '${_vout}_unsorted/mav0/cam0/data' && cp '${_mh01}/mav0/cam0/sensor.yaml' '${_vout}_unsorted/mav0/cam0/' && (sed -n 1p '${_mh01}/mav0/cam0/data.csv'; sed -n 3p '${_mh01}/mav0/cam0/data.csv'; sed -n 2p '${_mh01}/mav0/cam0/data.csv'; sed -n 4,20p '${_mh01}/mav0/cam0/data.csv') > '${_vout}_unsorted/mav0/cam0/data.csv' && $<TARGET_FILE:roft_vio> --dataset '${_vout}_unsorted' --out '${_vout}_unsorted/out'; echo rc=$?")
+  set_tests_properties(examples.roft_vio.unsorted PROPERTIES PASS_REGULAR_EXPRESSION "cam0/data.csv:3: .*rc=1")
+endif()

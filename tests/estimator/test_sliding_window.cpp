@@ -3,118 +3,37 @@
 // points in a slab above the trajectory (the EuRoC camera looks along the body z axis).
 // Ceres brings glog, whose CHECK macro doctest.h must override: roft's headers come first.
 #include "roft/estimator/sliding_window.hpp"
+#include "roft/io/euroc.hpp"
+#include "roft/sim/imu_synthesizer.hpp"
+#include "roft/sim/trajectory.hpp"
 
 #include <doctest/doctest.h>
-
-#include <Eigen/SVD>
 
 #include <cstdio>
 #include <random>
 
-#include "imu_synthetic.hpp"
+#include "../test_support.hpp"
+#include "window_sim.hpp"
 
 using namespace roft::estimator;
 namespace imu = roft::test::imu;
 
 namespace {
 
-constexpr double kFx = 458.654, kFy = 457.296, kCx = 367.215, kCy = 248.375;
-constexpr int kWidth = 752, kHeight = 480;
-
-Eigen::Isometry3d euroc_T_b_c() {
-  Eigen::Matrix4d T;
-  T << 0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975, 0.999557249008, 0.0149672133247,
-      0.025715529948, -0.064676986768, -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949, 0, 0, 0,
-      1;
-  Eigen::Isometry3d I(T);
-  I.linear() = Eigen::Quaterniond(T.topLeftCorner<3, 3>()).normalized().toRotationMatrix();
-  return I;
-}
-
-struct SimOptions {
-  double duration = 20.0;  // s
-  double pixel_noise = 0;  // px (std)
-  bool imu_noise = false;  // EuRoC (Kalibr) densities, plus biases
-  unsigned seed = 7;
-};
-
-struct Sim {
-  imu::Trajectory traj;
-  Eigen::Vector3d g_w{0, 0, -9.81007};
-  Eigen::Isometry3d T_b_c = euroc_T_b_c();
-  std::vector<Eigen::Vector3d> points;
-  std::vector<roft::ImuSample> imu;
-  std::vector<roft::frontend::FeatureFrame> frames;
-};
-
-Sim make_sim(const SimOptions& o) {
-  Sim s;
-  std::mt19937 rng(o.seed);
-  std::uniform_real_distribution<double> u(-1, 1);
-  std::normal_distribution<double> n01(0, 1);
-  for (int i = 0; i < 300; ++i) s.points.emplace_back(4.0 * u(rng), 4.0 * u(rng), 3.75 + 1.25 * u(rng));
-  const ImuNoise kal = ImuNoise::euroc_kalibr();
-  const double dt = 0.005;
-  Eigen::Vector3d ba = Eigen::Vector3d::Zero(), bg = Eigen::Vector3d::Zero();
-  if (o.imu_noise) {
-    ba = Eigen::Vector3d(0.05, -0.08, 0.1);
-    bg = Eigen::Vector3d(0.003, -0.002, 0.004);
-  }
-  for (int k = 0; k * dt <= o.duration + 0.1; ++k) {
-    const double t = k * dt;
-    imu::Reading r = s.traj.imu(t, s.g_w, ba, bg);
-    if (o.imu_noise) {
-      const Eigen::Vector3d na(n01(rng), n01(rng), n01(rng)), ng(n01(rng), n01(rng), n01(rng));
-      r.acc += kal.acc_n / std::sqrt(dt) * na;
-      r.gyr += kal.gyr_n / std::sqrt(dt) * ng;
-      ba += kal.acc_w * std::sqrt(dt) * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
-      bg += kal.gyr_w * std::sqrt(dt) * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
-    }
-    s.imu.push_back({static_cast<std::int64_t>(std::llround(t * 1e9)), r.gyr, r.acc});
-  }
-  std::normal_distribution<double> npx(0, o.pixel_noise > 0 ? o.pixel_noise : 1.0);
-  std::vector<Eigen::Vector2d> prev_xy(s.points.size());
-  std::vector<int> count(s.points.size(), 0);
-  const double fdt = 0.05;
-  for (int f = 0; 0.0025 + f * fdt <= o.duration; ++f) {
-    const double t = 0.0025 + f * fdt;  // between IMU samples: exercises the interpolation
-    const imu::State st = s.traj.at(t);
-    Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
-    T_w_b.linear() = st.q_w_b.toRotationMatrix();
-    T_w_b.translation() = st.p_w_b;
-    const Eigen::Isometry3d T_c_w = (T_w_b * s.T_b_c).inverse();
-    roft::frontend::FeatureFrame fr;
-    fr.timestamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
-    for (std::size_t i = 0; i < s.points.size(); ++i) {
-      const Eigen::Vector3d pc = T_c_w * s.points[i];
-      bool seen = false;
-      if (pc.z() > 0.2) {
-        Eigen::Vector2d uv(kFx * pc.x() / pc.z() + kCx, kFy * pc.y() / pc.z() + kCy);
-        if (o.pixel_noise > 0) uv += o.pixel_noise * Eigen::Vector2d(npx(rng), npx(rng)) / o.pixel_noise;
-        if (uv.x() >= 0 && uv.x() < kWidth && uv.y() >= 0 && uv.y() < kHeight) {
-          seen = true;
-          roft::frontend::FeatureObservation ob;
-          ob.id = static_cast<int>(i);
-          ob.uv = uv;
-          ob.xyz1 = Eigen::Vector3d((uv.x() - kCx) / kFx, (uv.y() - kCy) / kFy, 1.0);
-          ob.track_count = ++count[i];
-          if (count[i] > 1) ob.velocity = (ob.xyz1.head<2>() - prev_xy[i]) / fdt;
-          prev_xy[i] = ob.xyz1.head<2>();
-          fr.features.push_back(ob);
-        }
-      }
-      if (!seen) count[i] = 0;
-    }
-    s.frames.push_back(std::move(fr));
-  }
-  return s;
-}
+using roft::test::window::Alignment;
+using roft::test::window::align;
+using roft::test::window::gravity_angle_deg;
+using roft::test::window::make_analytic_sim;
+using roft::test::window::Sim;
+using roft::test::window::SimOptions;
 
 EstimatorParams params_for(const Sim& s) {
   EstimatorParams p;
   p.T_b_c = s.T_b_c;
   p.noise = ImuNoise::euroc_vins_mono();
   p.g_norm = 9.81007;
+  // Iterations, not wall time, bound each solve: results independent of the machine's load.
+  p.max_solver_time = 10.0;
   return p;
 }
 
@@ -136,7 +55,7 @@ RunResult run(SlidingWindow<N>& est, const Sim& s, Hook hook) {
     const std::optional<State> st = est.add_frame(hook(i, fr));
     if (st) {
       r.states.push_back(*st);
-      r.truth.push_back(s.traj.at(1e-9 * static_cast<double>(st->t_ns)));
+      r.truth.push_back(s.motion(1e-9 * static_cast<double>(st->t_ns)));
       const double ms = est.last_solve().solve_ms + est.last_solve().marginalization_ms;
       r.mean_solve_ms += ms;
       r.max_solve_ms = std::max(r.max_solve_ms, ms);
@@ -147,38 +66,6 @@ RunResult run(SlidingWindow<N>& est, const Sim& s, Hook hook) {
   return r;
 }
 
-/// Umeyama/Kabsch: R, t (and s if with_scale) minimizing |s R est + t - truth|.
-struct Alignment {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();
-  double s = 1;
-  double rmse = 0;
-};
-Alignment align(const std::vector<Eigen::Vector3d>& est, const std::vector<Eigen::Vector3d>& gt, bool with_scale) {
-  Alignment a;
-  const std::size_t n = est.size();
-  Eigen::Vector3d me = Eigen::Vector3d::Zero(), mg = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < n; ++i) me += est[i], mg += gt[i];
-  me /= static_cast<double>(n);
-  mg /= static_cast<double>(n);
-  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-  double var = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    C += (gt[i] - mg) * (est[i] - me).transpose();
-    var += (est[i] - me).squaredNorm();
-  }
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) S(2, 2) = -1;
-  a.R = svd.matrixU() * S * svd.matrixV().transpose();
-  if (with_scale) a.s = (svd.singularValues().asDiagonal() * S).trace() / var;
-  a.t = mg - a.s * a.R * me;
-  double sq = 0;
-  for (std::size_t i = 0; i < n; ++i) sq += (a.s * a.R * est[i] + a.t - gt[i]).squaredNorm();
-  a.rmse = std::sqrt(sq / static_cast<double>(n));
-  return a;
-}
-
 int count_events(const std::vector<Event>& ev, Event::Kind k) {
   int n = 0;
   for (const Event& e : ev) n += e.kind == k;
@@ -186,6 +73,7 @@ int count_events(const std::vector<Event>& ev, Event::Kind k) {
 }
 
 struct Metrics {
+  double init_gravity_deg = 0, init_scale_err = 0;  // of the visual-inertial alignment itself, over its window
   double init_time = -1, gravity_first_deg = 0, gravity_deg = 0, gravity_max_deg = 0, scale_err = 0, ate = 0, ate_first2s = 0;
 };
 
@@ -198,12 +86,24 @@ Metrics evaluate(const SlidingWindow<10>& est, const Sim& s, const RunResult& r,
     }
   }
   REQUIRE(r.states.size() > 40);
-  // Gravity direction in the body at the first estimated frame (yaw-free).
-  const auto gravity_error = [&](std::size_t i) {
-    const Eigen::Vector3d g_est = r.states[i].q_w_b.conjugate() * Eigen::Vector3d(0, 0, -1);
-    const Eigen::Vector3d g_true = r.truth[i].q_w_b.conjugate() * Eigen::Vector3d(0, 0, -1);
-    return std::acos(std::clamp(g_est.dot(g_true), -1.0, 1.0)) * 180.0 / M_PI;
-  };
+  {  // The initialization's own result over its window: gravity in body frame 0, metric positions.
+    const AlignmentResult& ar = est.last_alignment();
+    REQUIRE(ar.ok);
+    const auto& t = est.last_alignment_frames();
+    const imu::State t0 = s.motion(1e-9 * static_cast<double>(t[0]));
+    const Eigen::Vector3d g_b0 = (ar.q_l_b[0].conjugate() * ar.g_l).normalized();
+    const Eigen::Vector3d g_b0_true = t0.q_w_b.conjugate() * Eigen::Vector3d(0, 0, -1);
+    m.init_gravity_deg = std::acos(std::clamp(g_b0.dot(g_b0_true), -1.0, 1.0)) * 180.0 / M_PI;
+    std::vector<Eigen::Vector3d> pe, pt;
+    for (std::size_t k = 0; k < ar.p_l_b.size(); ++k) {
+      pe.push_back(ar.p_l_b[k]);
+      pt.push_back(s.motion(1e-9 * static_cast<double>(t[k])).p_w_b);
+    }
+    m.init_scale_err = std::abs(align(pe, pt, true).s - 1.0);
+    std::printf("[%s] initialization (alignment over its window of %.2f s): gravity error %.3f deg, scale error %.2f %%\n",
+                name, 1e-9 * static_cast<double>(t.back() - t[0]), m.init_gravity_deg, 100 * m.init_scale_err);
+  }
+  const auto gravity_error = [&](std::size_t i) { return gravity_angle_deg(r.states[i].q_w_b, r.truth[i].q_w_b); };
   m.gravity_first_deg = gravity_error(0);
   m.gravity_deg = gravity_error(20);  // 1 s after the initialization
   for (std::size_t i = 20; i < r.states.size(); ++i) m.gravity_max_deg = std::max(m.gravity_max_deg, gravity_error(i));
@@ -225,7 +125,7 @@ Metrics evaluate(const SlidingWindow<10>& est, const Sim& s, const RunResult& r,
               name, m.init_time, m.gravity_deg, 100 * m.scale_err, m.ate, r.states.size(), r.mean_solve_ms,
               r.max_solve_ms, est.events().size());
   for (const Event& e : est.events())
-    if (e.kind != Event::Kind::InitFailed) std::printf("  event %d at %.2f s: %s\n", static_cast<int>(e.kind), 1e-9 * e.t_ns, e.what.c_str());
+    if (e.kind != Event::Kind::InitFailed && e.kind != Event::Kind::FrameDropped) std::printf("  event %d at %.2f s: %s\n", static_cast<int>(e.kind), 1e-9 * e.t_ns, e.what.c_str());
   return m;
 }
 
@@ -234,7 +134,7 @@ const auto identity_hook = [](std::size_t, const roft::frontend::FeatureFrame& f
 }  // namespace
 
 TEST_CASE("sliding window: noise-free synthetic run") {
-  const Sim s = make_sim({8.0, 0.0, false, 7});
+  const Sim s = make_analytic_sim({8.0, 0.0, false, 7});
   SlidingWindow<10> est(params_for(s));
   const RunResult r = run(est, s, identity_hook);
   const Metrics m = evaluate(est, s, r, "noise-free");
@@ -247,7 +147,7 @@ TEST_CASE("sliding window: noise-free synthetic run") {
 }
 
 TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
-  const Sim s = make_sim({20.0, 1.0, true, 11});
+  const Sim s = make_analytic_sim({20.0, 1.0, true, 11});
   SlidingWindow<10> est(params_for(s));
   const RunResult r = run(est, s, identity_hook);
   const Metrics m = evaluate(est, s, r, "noisy");
@@ -261,7 +161,7 @@ TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
 }
 
 TEST_CASE("sliding window: bad input") {
-  const Sim s = make_sim({5.0, 0.0, false, 3});
+  const Sim s = make_analytic_sim({5.0, 0.0, false, 3});
   SUBCASE("IMU timestamps must increase strictly") {
     SlidingWindow<10> est(params_for(s));
     est.add_imu(s.imu[5]);
@@ -295,5 +195,80 @@ TEST_CASE("sliding window: bad input") {
     CHECK(est.initialized());
     for (const Event& e : est.events())
       if (e.kind == Event::Kind::Reset) CHECK(e.what.rfind("reset: ", 0) == 0);
+  }
+}
+
+// ---- MH_05's real motion (issue 4's 60 s proof) ------------------------------------------------
+// The first 61 s of EuRoC MH_05_difficult's ground truth (committed at 40 Hz:
+// tests/data/estimator/MH_05_gt_61s_40hz.csv; hand-held excitation, a pause, then flight at up to
+// 2.3 m/s), fitted by roft::sim's cubic B-spline (knots every 0.05 s), whose exact derivatives give
+// the IMU. Points on the walls, floor and ceiling of a room 4 m beyond the trajectory's bounding box
+// and inside it; at most 150 features per frame, new ones >= 30 px from the tracked ones (VINS-Mono's
+// max_cnt and min_dist); 1 px pixel noise; EuRoC's Kalibr IMU densities with biases.
+namespace {
+struct Mh05 {
+  roft::sim::Trajectory traj;
+  Sim sim;
+};
+Mh05 make_mh05_sim(double duration, unsigned seed) {
+  const std::string csv = roft::test::data_dir() + "/estimator/MH_05_gt_61s_40hz.csv";
+  const std::vector<roft::GroundTruthState> gt = roft::io::read_euroc_groundtruth_csv(csv);
+  Mh05 m;
+  m.traj = roft::sim::Trajectory::fit(gt);
+  Eigen::Vector3d lo = gt.front().p_w_b, hi = lo;
+  for (const auto& g : gt) lo = lo.cwiseMin(g.p_w_b), hi = hi.cwiseMax(g.p_w_b);
+  lo -= Eigen::Vector3d(4, 4, 0);
+  lo.z() = 0.0;
+  hi += Eigen::Vector3d(4, 4, 3);
+  const roft::sim::Trajectory traj = m.traj;
+  const double g = 9.81007;
+  const auto motion = [traj](double t) {
+    const roft::sim::PoseDerivatives d = traj.at(t);
+    imu::State s;
+    s.t = t;
+    s.p_w_b = d.T_w_b.translation();
+    s.q_w_b = Eigen::Quaterniond(d.T_w_b.linear());
+    s.v_w = d.v_w;
+    s.a_w = d.a_w;
+    s.w_b = d.w_b;
+    return s;
+  };
+  const auto ideal = [traj, g](double t) {
+    const roft::ImuSample s = roft::sim::ideal_imu(traj, t, g);
+    return imu::Reading{s.acc, s.gyro};
+  };
+  SimOptions o;
+  o.duration = duration;
+  o.pixel_noise = 1.0;
+  o.imu_noise = true;
+  o.seed = seed;
+  o.max_features = 150;
+  o.min_distance_px = 30;
+  o.min_depth = 0.5;
+  m.sim = roft::test::window::make_sim(o, motion, roft::test::window::room_points(lo, hi, 3.0, 1500, seed), ideal);
+  return m;
+}
+}  // namespace
+
+// Issue 4's targets here are ATE (SE3) < 0.1 m and an initialization within 5 % of scale and 1 deg of
+// gravity. Measured over seeds 21-26 (docs/estimator.md): ATE 0.054-0.150 m (mean 0.115), gravity
+// 0.75-0.85 deg, scale 0.8-5.3 %, no resets; the remaining error is a scale drift of -0.7 to -2.5 %
+// that 1 px pixel noise causes even with a perfect IMU (0.5 px: -0.9 %). The bounds below guard that
+// measured behaviour on two seeds; they are looser than the target, which is not met yet.
+TEST_CASE("sliding window: 60 s of EuRoC MH_05's motion, 1 px features, EuRoC IMU noise") {
+  for (const unsigned seed : {21u, 22u}) {
+    CAPTURE(seed);
+    const Mh05 m = make_mh05_sim(60.0, seed);
+    const Sim& s = m.sim;
+    SlidingWindow<10> est(params_for(s));
+    const RunResult r = run(est, s, identity_hook);
+    const Metrics mt = evaluate(est, s, r, ("MH_05 60 s, seed " + std::to_string(seed)).c_str());
+    CHECK(mt.init_time >= 0);
+    CHECK(mt.init_time < 5.0);
+    CHECK(mt.init_gravity_deg < 1.0);
+    CHECK(mt.init_scale_err < 0.08);
+    CHECK(mt.gravity_max_deg < 1.0);
+    CHECK(mt.ate < 0.2);
+    CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
   }
 }

@@ -251,7 +251,10 @@ inline SfmResult global_sfm(std::vector<SfmFeature>& features, int n_frames, con
   }
   problem.SetParameterBlockConstant(aa[l].data());
   problem.SetParameterBlockConstant(t[l].data());
-  problem.SetParameterBlockConstant(t[newest].data());
+  // The scale gauge: |t_c_l| of the newest frame (= its distance to l) stays 1; its direction is
+  // refined (VINS-Mono fixes the whole translation, which freezes the five-point direction error
+  // into the rotations: measured 14 deg of gravity error at 1 px noise in the window test).
+  problem.SetManifold(t[newest].data(), new ceres::SphereManifold<3>());
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::DENSE_SCHUR;
   o.max_num_iterations = p.ba_iterations;

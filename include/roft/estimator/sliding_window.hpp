@@ -19,7 +19,8 @@
 //   2. Features go to FeatureManager<N>; its parallax test decides the marginalization: keyframe →
 //      OLD (marginalize frame 0), otherwise SECOND_NEW (drop frame N - 1).
 //   3. Not initialized: when the window is full, try initialize() (SfM + visual-inertial
-//      alignment; Event Initialized or InitFailed with the reason), then slide. Initialized: triangulate
+//      alignment; Event Initialized or InitFailed with the reason) if the last attempt is
+//      more than init_attempt_spacing_ns old (VINS-Mono: 0.1 s), then slide. Initialized: triangulate
 //      new features, optimize (Ceres), marginalize, detect failures (Event Reset, everything
 //      cleared, initialization starts again), slide, remove features with negative depth, and return
 //      the newest frame's state.
@@ -86,6 +87,8 @@ struct EstimatorParams {
   double max_translation_jump = 5.0;  ///< m between consecutive solves (newest frame)
   double max_rotation_jump_deg = 50.0;
   double max_imu_factor_dt = 10.0;    ///< s; longer preintegrations get no IMU factor
+  bool marginalize = true;            ///< false: frames leave the window without a prior (a baseline for tests)
+  std::int64_t init_attempt_spacing_ns = 100'000'000;  ///< the next initialization attempt only after more than this (VINS-Mono: 0.1 s)
   SfmParams sfm;
   AlignmentParams alignment;
   FeatureManagerOptions features;     ///< focal_length / keyframe_parallax are taken from above
@@ -127,6 +130,10 @@ struct SolveStats {
   double solve_ms = 0, marginalization_ms = 0;
   int features = 0, residual_blocks = 0, iterations = 0;
   bool has_prior = false;
+  // The prior formed after this solve (prior_dim 0: none formed): tangent size, rank above eps, and the
+  // extreme eigenvalues of its information H* before the clamp (PSD up to round-off is expected).
+  int prior_dim = 0, prior_rank = 0;
+  double prior_min_eigenvalue = 0, prior_max_eigenvalue = 0;
 };
 
 template <int N = 10>
@@ -191,6 +198,13 @@ class SlidingWindow {
         ++frame_count_;
         return std::nullopt;
       }
+      // VINS-Mono tries when more than 0.1 s passed since the last try (initial_timestamp): at 20 Hz every third frame.
+      if (has_init_attempt_ && frame.timestamp_ns - last_init_attempt_ns_ <= params_.init_attempt_spacing_ns) {
+        slide();
+        return std::nullopt;
+      }
+      has_init_attempt_ = true;
+      last_init_attempt_ns_ = frame.timestamp_ns;
       if (initialize(frame.timestamp_ns)) {
         initialized_ = true;
         record(frame.timestamp_ns, Event::Kind::Initialized, init_summary_);
@@ -235,8 +249,11 @@ class SlidingWindow {
     return T;
   }
   double td() const { return td_[0]; }
-  /// Gravity in the SfM frame l and the scale found by the last successful initialization.
+  /// The last successful initialization: gravity in the SfM frame l, scale, gyroscope bias, and the
+  /// body poses and velocities in l of the window frames, whose timestamps (ns) are
+  /// last_alignment_frames() (index k of q_l_b / p_l_b / v_l is frame k).
   const AlignmentResult& last_alignment() const { return alignment_; }
+  const std::array<std::int64_t, N + 1>& last_alignment_frames() const { return alignment_t_ns_; }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -356,6 +373,7 @@ class SlidingWindow {
     for (int id : ids) features_.set_depth(id, -1, DepthStatus::None);
     const TriangulationStats ts = triangulate_all(true);
     alignment_ = ar;
+    alignment_t_ns_ = t_ns_;
     init_summary_ = "scale " + std::to_string(ar.scale) + ", bg (" + std::to_string(ar.bg.x()) + ", " +
                     std::to_string(ar.bg.y()) + ", " + std::to_string(ar.bg.z()) + ") rad/s, " +
                     std::to_string(ts.triangulated) + " features triangulated, " + std::to_string(ts.default_depth) +
@@ -491,7 +509,11 @@ class SlidingWindow {
 
     // Marginalization, at the values just written.
     const std::shared_ptr<const ceres::LossFunction> loss_c = loss;
-    if (marginalize_old_) {
+    stats_.prior_dim = 0;
+    if (!params_.marginalize) {
+      prior_.reset();
+      prior_blocks_.clear();
+    } else if (marginalize_old_) {
       auto info = std::make_unique<MarginalizationInfo>();
       if (prior_) {
         std::vector<int> drop;
@@ -536,6 +558,12 @@ class SlidingWindow {
   void finish_marginalization(std::unique_ptr<MarginalizationInfo> info,
                               const std::unordered_map<const double*, double*>& shift) {
     info->marginalize();
+    stats_.prior_dim = info->kept_dim();
+    stats_.prior_rank = info->rank();
+    if (info->information_eigenvalues().size() > 0) {
+      stats_.prior_min_eigenvalue = info->information_eigenvalues()(0);
+      stats_.prior_max_eigenvalue = info->information_eigenvalues()(info->information_eigenvalues().size() - 1);
+    }
     if (info->kept_dim() == 0) {
       prior_.reset();
       prior_blocks_.clear();
@@ -569,6 +597,7 @@ class SlidingWindow {
   void clear_state() {
     frame_count_ = 0;
     initialized_ = false;
+    has_init_attempt_ = false;
     marginalize_old_ = true;
     features_.clear();
     prior_.reset();
@@ -635,6 +664,8 @@ class SlidingWindow {
   int frame_count_ = 0;
   bool initialized_ = false;
   bool marginalize_old_ = true;
+  bool has_init_attempt_ = false;
+  std::int64_t last_init_attempt_ns_ = 0;
   std::array<std::int64_t, N + 1> t_ns_{};
   double pose_[N + 1][7];
   double sb_[N + 1][9];
@@ -648,6 +679,7 @@ class SlidingWindow {
   Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero();
   Eigen::Quaterniond last_q_ = Eigen::Quaterniond::Identity();
   AlignmentResult alignment_;
+  std::array<std::int64_t, N + 1> alignment_t_ns_{};
   std::string init_summary_;
   std::vector<Event> events_;
   SolveStats stats_;

@@ -1,0 +1,299 @@
+// roft_vio — the whole odometry (ROFT-VINS): the feature tracker (RAFT or KLT) into VINS-Mono's
+// sliding-window estimator, over an EuRoC/ASL folder, with the evaluation when ground truth exists.
+//
+//   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
+//            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE]
+//
+// Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
+// excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
+// 0.5, 6 iterations, KD-tree rejector), out = roft_vio_out. The KLT tracker is VINS-Mono's front end
+// (CLAHE as the config's `equalize`, 21x21 pyramidal KLT, fundamental-matrix RANSAC at F_threshold).
+// --publish-hz: frames per second handed to the estimator (default: the config's `freq`; 0: all).
+//
+// The stream is replayed as a robot would see it: IMU samples and images merged by timestamp (the
+// IMU up to an image's time first), fed to pipeline::Odometry.
+//
+// Writes, in --out:
+//   trajectory.tum      t x y z qx qy qz qw (t in s; evo_ape tum GT trajectory.tum -a)
+//   trajectory.csv      EuRoC state layout: t [ns], p, q (w x y z), v, b_w, b_a
+//   frames.csv          per image: t [ns], features, published, estimated, track_ms, estimate_ms
+//   events.txt          initialization attempts, resets, dropped frames
+//   with ground truth:  metrics.json (ATE SE3 and RPE delta 1 frame, evo's definitions),
+//                       trajectory_xy.png (top view, ours green / KLT purple), ate_over_time.png
+// Exit status: 0 done, 1 failed (bad data, the estimator never initialized), 2 bad usage.
+#include <omp.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "common/cli.hpp"
+#include "common/progress.hpp"
+#include "roft/estimator/sliding_window.hpp"
+#include "roft/eval/evaluate.hpp"
+#include "roft/eval/plot.hpp"
+#include "roft/frontend.hpp"
+#include "roft/io/euroc.hpp"
+#include "roft/io/vins_config.hpp"
+#include "roft/pipeline/odometry.hpp"
+#include "roft/raft/model.hpp"
+
+using namespace roft;
+using Camera = camera::PinholeRadtan<double>;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kUsage =
+    "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
+    "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE]\n"
+    "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
+    "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
+    "  --config FILE     VINS-Mono / VINS-Fusion YAML (default " ROFT_DEFAULT_CONFIG ")\n"
+    "  --tracker T       raft (default) or klt\n"
+    "  --out DIR         output folder (default roft_vio_out)\n"
+    "  --frames N        only the first N images\n"
+    "  --publish-hz HZ   frames per second given to the estimator (default: the config's freq; 0: all)\n"
+    "  --scale S, --iters N, --weights FILE   RAFT: input scale (0.5), GRU iterations (6), checkpoint\n";
+
+struct Options {
+  std::string dataset = ROFT_DEFAULT_DATASET, config = ROFT_DEFAULT_CONFIG, tracker = "raft", out = "roft_vio_out";
+  std::string weights = ROFT_DEFAULT_WEIGHTS;
+  int frames = 1 << 30;
+  double publish_hz = -1;  // < 0: the config's freq
+  float scale = 0.5f;
+  int iters = 6;
+};
+
+struct Result {
+  std::vector<estimator::State> states;
+  std::vector<estimator::Event> events;
+  std::vector<pipeline::FrameRecord> records;
+  double wall_s = 0;
+};
+
+template <class Tracker>
+Result run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, const Options& o) {
+  estimator::SlidingWindow<10> est(estimator::EstimatorParams::from_config(cfg));
+  pipeline::OdometryParams op;
+  op.publish_hz = o.publish_hz >= 0 ? o.publish_hz : cfg.freq;
+  pipeline::Odometry odo(tracker, est, op);
+  const auto& images = ds.cameras[0].images;
+  const int n = std::min<int>(o.frames, static_cast<int>(images.size()));
+  Result r;
+  examples::ProgressBar bar(std::string("roft_vio (") + o.tracker + ")", n);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::size_t imu = 0;
+  for (int k = 0; k < n; ++k) {
+    const auto& e = images[static_cast<std::size_t>(k)];
+    while (imu < ds.imu.size() && ds.imu[imu].t_ns <= e.t_ns) odo.add_imu(ds.imu[imu++]);
+    const cv::Mat img = cv::imread(e.path, cv::IMREAD_GRAYSCALE);
+    require(!img.empty(), e.path + ": cannot read the image");
+    require(img.cols == cfg.image_width && img.rows == cfg.image_height,
+            e.path + ": image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + ", the config " +
+                cfg.camera_path + " says " + std::to_string(cfg.image_width) + "x" + std::to_string(cfg.image_height));
+    odo.add_image(e.t_ns, img);
+    for (auto& s : odo.take_states()) r.states.push_back(s);
+    bar.tick(k + 1);
+  }
+  // The IMU just after the last image lets the estimator process it; then whatever still waits.
+  const std::int64_t t_last = n > 0 ? images[static_cast<std::size_t>(n - 1)].t_ns : 0;
+  while (imu < ds.imu.size() && ds.imu[imu].t_ns <= t_last + 50'000'000) odo.add_imu(ds.imu[imu++]);
+  odo.finish();
+  for (auto& s : odo.take_states()) r.states.push_back(s);
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.events = est.events();
+  r.records = odo.records();
+  return r;
+}
+
+const char* kind_name(estimator::Event::Kind k) {
+  switch (k) {
+    case estimator::Event::Kind::InitFailed: return "init failed";
+    case estimator::Event::Kind::Initialized: return "initialized";
+    case estimator::Event::Kind::Reset: return "reset";
+    case estimator::Event::Kind::FrameDropped: return "frame dropped";
+  }
+  return "?";
+}
+
+void write_outputs(const Result& r, const io::EurocDataset& ds, const Options& o) {
+  fs::create_directories(o.out);
+  std::vector<StampedPose> poses;
+  for (const auto& s : r.states) poses.push_back({s.t_ns, s.p_w_b, s.q_w_b});
+  io::write_tum_trajectory(o.out + "/trajectory.tum", poses);
+  {
+    std::ofstream f(o.out + "/trajectory.csv");
+    require(static_cast<bool>(f), o.out + "/trajectory.csv: cannot write");
+    f << "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z [],"
+         "v_RS_R_x [m s^-1],v_RS_R_y [m s^-1],v_RS_R_z [m s^-1],b_w_RS_S_x [rad s^-1],b_w_RS_S_y [rad s^-1],"
+         "b_w_RS_S_z [rad s^-1],b_a_RS_S_x [m s^-2],b_a_RS_S_y [m s^-2],b_a_RS_S_z [m s^-2]\n";
+    char line[512];
+    for (const auto& s : r.states) {
+      std::snprintf(line, sizeof line, "%lld,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f\n",
+                    static_cast<long long>(s.t_ns), s.p_w_b.x(), s.p_w_b.y(), s.p_w_b.z(), s.q_w_b.w(), s.q_w_b.x(),
+                    s.q_w_b.y(), s.q_w_b.z(), s.v_w.x(), s.v_w.y(), s.v_w.z(), s.bg.x(), s.bg.y(), s.bg.z(), s.ba.x(),
+                    s.ba.y(), s.ba.z());
+      f << line;
+    }
+  }
+  {
+    std::ofstream f(o.out + "/frames.csv");
+    f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms\n";
+    for (const auto& k : r.records)
+      f << k.t_ns << ',' << k.features << ',' << k.published << ',' << k.estimated << ',' << k.track_ms << ','
+        << k.estimate_ms << '\n';
+  }
+  {
+    std::ofstream f(o.out + "/events.txt");
+    const std::int64_t t0 = ds.cameras[0].images.front().t_ns;
+    for (const auto& e : r.events)
+      f << e.t_ns << " (" << 1e-9 * static_cast<double>(e.t_ns - t0) << " s) " << kind_name(e.kind) << ": " << e.what
+        << '\n';
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const examples::Cli cli("roft_vio", kUsage);
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string s = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
+      return argv[++i];
+    };
+    if (s == "--help" || s == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (s == "--dataset") o.dataset = value();
+    else if (s == "--config") o.config = value();
+    else if (s == "--tracker") {
+      o.tracker = value();
+      if (o.tracker != "raft" && o.tracker != "klt") cli.usage_error("--tracker expects raft or klt, got '" + o.tracker + "'");
+    } else if (s == "--out") o.out = value();
+    else if (s == "--frames") o.frames = cli.integer(s, value(), 1);
+    else if (s == "--publish-hz") o.publish_hz = cli.number<double>(s, value(), 0.0, 1000.0, "a rate in Hz in [0, 1000]");
+    else if (s == "--scale") o.scale = cli.number<float>(s, value(), 0.05f, 4.0f, "a scale in [0.05, 4]");
+    else if (s == "--iters") o.iters = cli.integer(s, value(), 1);
+    else if (s == "--weights") o.weights = value();
+    else cli.usage_error("unknown argument " + s);
+  }
+  try {
+    io::ReadPolicy policy;
+    std::vector<std::string> warnings;
+    policy.on_warning = [&](const std::string& w) { warnings.push_back(w); };
+    const io::EurocDataset ds = io::read_euroc(o.dataset, policy);
+    for (const auto& w : warnings) std::fprintf(stderr, "roft_vio: warning: %s\n", w.c_str());
+    const io::VinsConfig cfg = io::read_vins_config(o.config);
+    const Camera cam = cfg.camera<Camera>();
+    std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s\n", ds.root.c_str(),
+                ds.cameras[0].images.size(), ds.imu.size(), ds.groundtruth.empty() ? "" : ", ground truth",
+                o.config.c_str(), o.tracker.c_str());
+    frontend::TrackerParams tp;
+    tp.max_cnt = cfg.max_cnt;
+    tp.min_dist = cfg.min_dist;
+    Result r;
+    if (o.tracker == "klt") {
+      tp.equalize = cfg.equalize;
+      frontend::FundamentalRansacParams fp;
+      fp.threshold_px = cfg.F_threshold;
+      frontend::FeatureTracker<flow::KltFlow, frontend::FundamentalRansacRejector, frontend::GfttDetector, Camera> t(
+          flow::KltFlow{}, frontend::FundamentalRansacRejector(fp), {}, cam, tp);
+      r = run(t, ds, cfg, o);
+    } else {
+      tp.equalize = false;  // RAFT is trained on raw images
+      raft::VideoOptions vo;
+      vo.scale = o.scale;
+      vo.iters = o.iters;
+      frontend::FeatureTracker<flow::RaftFlow<raft::RaftSmall>, frontend::KdTreeMotionRejector, frontend::GfttDetector,
+                               Camera>
+          t(flow::RaftFlow<raft::RaftSmall>(o.weights, vo), {}, {}, cam, tp);
+      r = run(t, ds, cfg, o);
+    }
+    write_outputs(r, ds, o);
+    const std::int64_t t0 = ds.cameras[0].images.front().t_ns;
+    int inits = 0, resets = 0, dropped = 0;
+    for (const auto& e : r.events) {
+      inits += e.kind == estimator::Event::Kind::Initialized;
+      resets += e.kind == estimator::Event::Kind::Reset;
+      dropped += e.kind == estimator::Event::Kind::FrameDropped;
+      if (e.kind != estimator::Event::Kind::FrameDropped)
+        std::printf("  %.2f s  %s: %s\n", 1e-9 * static_cast<double>(e.t_ns - t0), kind_name(e.kind), e.what.c_str());
+    }
+    double track = 0, estimate = 0;
+    int published = 0;
+    for (const auto& k : r.records) track += k.track_ms, estimate += k.estimate_ms, published += k.published;
+    const double nrec = std::max<double>(1, static_cast<double>(r.records.size()));
+    std::printf("roft_vio: %zu images in %.1f s (%.1f frames/s): tracking %.1f ms/frame, estimator %.1f ms per "
+                "published frame (%d published); %zu poses, %d initialization(s), %d reset(s), %d dropped frame(s)\n",
+                r.records.size(), r.wall_s, static_cast<double>(r.records.size()) / r.wall_s, track / nrec,
+                estimate / std::max(published, 1), published, r.states.size(), inits, resets, dropped);
+    std::printf("roft_vio: wrote %s/{trajectory.tum, trajectory.csv, frames.csv, events.txt}\n", o.out.c_str());
+    if (r.states.empty()) {
+      std::fprintf(stderr, "roft_vio: the estimator never initialized (see %s/events.txt)\n", o.out.c_str());
+      return 1;
+    }
+    if (!ds.groundtruth.empty()) {
+      std::vector<StampedPose> gt, est;
+      for (const auto& g : ds.groundtruth) gt.push_back({g.t_ns, g.p_w_b, g.q_w_b});
+      for (const auto& s : r.states) est.push_back({s.t_ns, s.p_w_b, s.q_w_b});
+      eval::EvalOptions eo;  // evo's defaults: nearest stamp within 0.01 s, SE3 Umeyama, RPE delta 1 frame
+      const eval::EvalResult ev = eval::evaluate(gt, est, eo);
+      eval::EvalOptions eo3 = eo;
+      eo3.align.mode = eval::AlignMode::sim3;
+      const eval::EvalResult ev3 = eval::evaluate(gt, est, eo3);
+      nlohmann::json j = {{"tracker", o.tracker},
+                          {"dataset", ds.root},
+                          {"matched", ev.ate.errors.size()},
+                          {"ate_rmse", ev.ate.stats.rmse},
+                          {"ate_mean", ev.ate.stats.mean},
+                          {"ate_median", ev.ate.stats.median},
+                          {"ate_max", ev.ate.stats.max},
+                          {"rpe_rmse", ev.rpe.stats.rmse},
+                          {"rpe_mean", ev.rpe.stats.mean},
+                          {"rpe_median", ev.rpe.stats.median},
+                          {"rpe_max", ev.rpe.stats.max},
+                          {"pairs", ev.rpe.errors.size()},
+                          {"sim3_scale", ev3.alignment.s},
+                          {"initializations", inits},
+                          {"resets", resets},
+                          {"frames_per_second", static_cast<double>(r.records.size()) / r.wall_s},
+                          {"track_ms", track / nrec},
+                          {"estimate_ms", estimate / std::max(published, 1)}};
+      std::ofstream(o.out + "/metrics.json") << j.dump(2) << '\n';
+      std::printf("roft_vio: against %s: ATE (SE3) rmse %.4f m, mean %.4f, median %.4f, max %.4f over %zu poses; "
+                  "RPE (1 frame) rmse %.4f m over %zu pairs; Sim3 scale %.4f\n",
+                  ds.groundtruth_path.c_str(), ev.ate.stats.rmse, ev.ate.stats.mean, ev.ate.stats.median,
+                  ev.ate.stats.max, ev.ate.errors.size(), ev.rpe.stats.rmse, ev.rpe.errors.size(), ev3.alignment.s);
+      const eval::plot::Color c = o.tracker == "raft" ? eval::plot::colors::ours : eval::plot::colors::klt;
+      const std::string label = o.tracker == "raft" ? "ROFT (RAFT tracker)" : "KLT tracker";
+      eval::plot::FigureOptions fo;
+      fo.title = "trajectory (top view), SE3-aligned";
+      std::vector<StampedPose> gt_span;  // the ground truth over the estimate's time span
+      for (const auto& g : gt)
+        if (g.t_ns >= est.front().t_ns && g.t_ns <= est.back().t_ns) gt_span.push_back(g);
+      eval::plot::plot_trajectories(o.out + "/trajectory_xy.png", gt_span, {{label, ev.est, c}}, fo);
+      eval::plot::ErrorSeries es{label, {}, ev.ate.errors, c};
+      for (auto t : ev.ate.t_ns) es.t_s.push_back(1e-9 * static_cast<double>(t - t0));
+      eval::plot::FigureOptions fe;
+      fe.title = "position error after SE3 alignment";
+      fe.ylabel = "ATE [m]";
+      eval::plot::plot_errors_over_time(o.out + "/ate_over_time.png", {es}, fe);
+      std::printf("roft_vio: wrote %s/{metrics.json, trajectory_xy.png, ate_over_time.png}\n", o.out.c_str());
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "roft_vio: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,186 @@
+// roft/pipeline/odometry.hpp — Odometry<Tracker, Estimator>: the feature tracker and the
+// sliding-window estimator composed over a real sensor stream (VINS-Mono's feature_tracker_node +
+// estimator_node, without ROS).
+//
+// Input: images and IMU samples in timestamp order, interleaved as they arrive (add_image,
+// add_imu). Every image is tracked (flow needs consecutive frames); a tracked frame is handed to
+// the estimator at publish_hz at most (VINS-Mono's FREQ rate control, below), and only once the
+// IMU has reached its time t + td (the estimator interpolates the IMU at the frame time, so it
+// needs the first sample after it: VINS-Mono's getMeasurements waits the same way). Output: one
+// estimator::State per frame the estimator processed after its initialization, collected by
+// take_states(); events (initialization, resets) stay with the estimator.
+//
+// Rate control (VINS-Mono feature_tracker_node): with n frames published since t0 (the frame at
+// t0 included),
+//   publish this frame  iff  round(n / (t - t0)) <= publish_hz,
+// and when n / (t - t0) is within 1 % of publish_hz, t0 restarts at this frame (so the rate
+// follows the target instead of averaging over the whole run). At 20 Hz and publish_hz 10 this is
+// every other frame. The first frame is published (VINS-Mono only starts its clock on it).
+// publish_hz = 0 publishes every frame.
+//
+// Policies (compile time; concepts below):
+//   Tracker    frontend::FeatureFrame track(std::int64_t t_ns, const cv::Mat& gray8)
+//              (frontend::FeatureTracker<Flow, Rejector, Detector, Camera>)
+//   Estimator  add_imu(const ImuSample&), std::optional<estimator::State> add_frame(const
+//              frontend::FeatureFrame&), double td() const   (estimator::SlidingWindow<N>)
+// Odometry holds references: the tracker and the estimator outlive it (SlidingWindow is
+// neither copyable nor movable).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "roft/core/error.hpp"
+#include "roft/core/measurements.hpp"
+#include "roft/estimator/sliding_window.hpp"
+#include "roft/frontend/feature_frame.hpp"
+
+namespace roft::pipeline {
+
+template <class T>
+concept TrackerPolicy = requires(T t, std::int64_t t_ns, const cv::Mat& img) {
+  { t.track(t_ns, img) } -> std::same_as<frontend::FeatureFrame>;
+};
+
+template <class E>
+concept EstimatorPolicy = requires(E e, const E& ce, const ImuSample& s, const frontend::FeatureFrame& f) {
+  e.add_imu(s);
+  { e.add_frame(f) } -> std::same_as<std::optional<estimator::State>>;
+  { ce.td() } -> std::convertible_to<double>;
+};
+
+struct OdometryParams {
+  double publish_hz = 0;  ///< frames per second handed to the estimator (VINS-Mono FREQ; 0 = every frame)
+};
+
+/// Per-frame record: what happened to each image (for timing logs and the CSV roft_vio writes).
+struct FrameRecord {
+  std::int64_t t_ns = 0;
+  int features = 0;          ///< features the tracker emitted
+  bool published = false;    ///< handed to the estimator (rate control)
+  bool estimated = false;    ///< the estimator returned a state for it
+  double track_ms = 0;       ///< tracker time
+  double estimate_ms = 0;    ///< estimator time (add_frame: triangulation, solve, marginalization, slide)
+};
+
+template <TrackerPolicy Tracker, EstimatorPolicy Estimator>
+class Odometry {
+ public:
+  Odometry(Tracker& tracker, Estimator& estimator, OdometryParams params = {})
+      : tracker_(tracker), estimator_(estimator), params_(params) {
+    require(std::isfinite(params_.publish_hz) && params_.publish_hz >= 0,
+            "Odometry: publish_hz must be >= 0 (0 publishes every frame)");
+  }
+  Odometry(const Odometry&) = delete;
+  Odometry& operator=(const Odometry&) = delete;
+
+  /// An IMU sample (strictly increasing timestamps: roft::Error from the estimator otherwise);
+  /// frames waiting for the IMU to pass their time are processed.
+  void add_imu(const ImuSample& s) {
+    estimator_.add_imu(s);
+    last_imu_ns_ = s.t_ns;
+    has_imu_ = true;
+    drain();
+  }
+
+  /// An 8-bit grayscale image at t_ns (strictly after the previous image: roft::Error otherwise).
+  void add_image(std::int64_t t_ns, const cv::Mat& gray) {
+    if (has_image_ && t_ns <= last_image_ns_) {
+      throw Error("Odometry::add_image: image at " + std::to_string(t_ns) + " ns is not after the previous at " +
+                  std::to_string(last_image_ns_) + " ns (timestamps must increase)");
+    }
+    require(!gray.empty() && gray.type() == CV_8UC1, "Odometry::add_image: image at " + std::to_string(t_ns) +
+                                                         " ns is not a non-empty 8-bit single-channel image");
+    has_image_ = true;
+    last_image_ns_ = t_ns;
+    FrameRecord rec;
+    rec.t_ns = t_ns;
+    const auto t0 = Clock::now();
+    frontend::FeatureFrame f = tracker_.track(t_ns, gray);
+    rec.track_ms = ms_since(t0);
+    rec.features = static_cast<int>(f.features.size());
+    rec.published = publish(t_ns);
+    records_.push_back(rec);
+    if (rec.published) pending_.push_back({records_.size() - 1, std::move(f)});
+    drain();
+  }
+
+  /// Hands the frames still waiting for IMU to the estimator (it drops those the IMU does not
+  /// cover, with a FrameDropped event); call at the end of a stream.
+  void finish() { drain(true); }
+
+  /// The states produced since the last call.
+  std::vector<estimator::State> take_states() { return std::exchange(states_, {}); }
+  /// One record per image so far.
+  const std::vector<FrameRecord>& records() const { return records_; }
+  /// Frames tracked but not yet handed to the estimator (waiting for the IMU).
+  std::size_t pending() const { return pending_.size(); }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  }
+
+  bool publish(std::int64_t t_ns) {
+    if (params_.publish_hz <= 0) return true;
+    if (!has_first_pub_) {  // VINS-Mono only starts its clock here; roft also publishes this frame
+      has_first_pub_ = true;
+      first_pub_ns_ = t_ns;
+      pub_count_ = 1;
+      return true;
+    }
+    const double dt = 1e-9 * static_cast<double>(t_ns - first_pub_ns_);
+    const double rate = pub_count_ / dt;
+    if (std::round(rate) > params_.publish_hz) return false;
+    if (std::abs(rate - params_.publish_hz) < 0.01 * params_.publish_hz) {
+      first_pub_ns_ = t_ns;
+      pub_count_ = 0;
+    }
+    ++pub_count_;
+    return true;
+  }
+
+  void drain(bool all = false) {
+    while (!pending_.empty()) {
+      const Pending& p = pending_.front();
+      const std::int64_t t_imu = p.frame.timestamp_ns + static_cast<std::int64_t>(std::llround(estimator_.td() * 1e9));
+      if (!all && (!has_imu_ || last_imu_ns_ < t_imu)) break;
+      FrameRecord& rec = records_[p.record];
+      const auto t0 = Clock::now();
+      const std::optional<estimator::State> s = estimator_.add_frame(p.frame);
+      rec.estimate_ms = ms_since(t0);
+      if (s) {
+        rec.estimated = true;
+        states_.push_back(*s);
+      }
+      pending_.pop_front();
+    }
+  }
+
+  struct Pending {
+    std::size_t record;
+    frontend::FeatureFrame frame;
+  };
+
+  Tracker& tracker_;
+  Estimator& estimator_;
+  OdometryParams params_;
+  std::deque<Pending> pending_;
+  std::vector<estimator::State> states_;
+  std::vector<FrameRecord> records_;
+  bool has_imu_ = false, has_image_ = false, has_first_pub_ = false;
+  std::int64_t last_imu_ns_ = 0, last_image_ns_ = 0, first_pub_ns_ = 0;
+  int pub_count_ = 0;
+};
+
+}  // namespace roft::pipeline

@@ -1,0 +1,148 @@
+// pipeline::Odometry with a scripted tracker and a recording estimator: the stream order (a frame
+// waits until the IMU passes its time + td), VINS-Mono's rate control, and bad input.
+#include "roft/pipeline/odometry.hpp"
+
+#include <doctest/doctest.h>
+
+#include <vector>
+
+#include "../test_support.hpp"
+
+using namespace roft;
+
+namespace {
+
+struct FakeTracker {
+  int calls = 0;
+  frontend::FeatureFrame track(std::int64_t t_ns, const cv::Mat&) {
+    ++calls;
+    frontend::FeatureFrame f;
+    f.timestamp_ns = t_ns;
+    f.features.resize(3);
+    return f;
+  }
+};
+
+/// Records what it is given; "initialized" from the third frame on.
+struct FakeEstimator {
+  double td_s = 0;
+  std::vector<std::int64_t> imu, frames;
+  std::vector<std::int64_t> imu_at_frame;  // the newest IMU time when each frame came
+  void add_imu(const ImuSample& s) { imu.push_back(s.t_ns); }
+  std::optional<estimator::State> add_frame(const frontend::FeatureFrame& f) {
+    frames.push_back(f.timestamp_ns);
+    imu_at_frame.push_back(imu.empty() ? -1 : imu.back());
+    if (frames.size() < 3) return std::nullopt;
+    estimator::State s;
+    s.t_ns = f.timestamp_ns;
+    return s;
+  }
+  double td() const { return td_s; }
+};
+
+static_assert(pipeline::TrackerPolicy<FakeTracker>);
+static_assert(pipeline::EstimatorPolicy<FakeEstimator>);
+static_assert(pipeline::EstimatorPolicy<estimator::SlidingWindow<10>>);
+
+constexpr std::int64_t kMs = 1'000'000;
+
+ImuSample imu_at(std::int64_t t) { return {t, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.81)}; }
+
+/// 20 Hz images and 200 Hz IMU over `frames` frames, merged as a sensor driver would deliver them.
+template <class Odo>
+void stream(Odo& odo, int frames, std::int64_t image_offset_ns = 2 * kMs) {
+  const cv::Mat img(48, 64, CV_8UC1, cv::Scalar(0));
+  std::int64_t t_imu = 0;
+  for (int k = 0; k < frames; ++k) {
+    const std::int64_t t_img = image_offset_ns + 50 * kMs * k;
+    while (t_imu <= t_img) odo.add_imu(imu_at(t_imu)), t_imu += 5 * kMs;
+    odo.add_image(t_img, img);
+  }
+  odo.add_imu(imu_at(t_imu));
+}
+
+}  // namespace
+
+TEST_SUITE("pipeline") {
+  TEST_CASE("odometry: every image is tracked; a frame reaches the estimator once the IMU passed its time + td") {
+    for (const double td : {0.0, 0.012, -0.004}) {
+      CAPTURE(td);
+      FakeTracker trk;
+      FakeEstimator est;
+      est.td_s = td;
+      pipeline::Odometry odo(trk, est);
+      stream(odo, 20);
+      odo.finish();
+      CHECK(trk.calls == 20);
+      REQUIRE(est.frames.size() == 20);
+      for (std::size_t k = 0; k < est.frames.size(); ++k) {
+        const std::int64_t t_imu = est.frames[k] + static_cast<std::int64_t>(std::llround(td * 1e9));
+        if (k + 1 < est.frames.size()) CHECK(est.imu_at_frame[k] >= t_imu);      // the IMU covers it
+        if (k + 1 < est.frames.size()) CHECK(est.imu_at_frame[k] < t_imu + 5 * kMs);  // and no later than needed
+      }
+      std::vector<estimator::State> s = odo.take_states();
+      CHECK(s.size() == 18);
+      CHECK(odo.take_states().empty());
+      CHECK(odo.records().size() == 20);
+      CHECK(odo.records()[5].published);
+      CHECK(odo.records()[5].estimated);
+      CHECK_FALSE(odo.records()[1].estimated);
+    }
+  }
+
+  TEST_CASE("odometry: VINS-Mono's rate control publishes every other 20 Hz frame at 10 Hz") {
+    FakeTracker trk;
+    FakeEstimator est;
+    pipeline::Odometry odo(trk, est, {10.0});
+    stream(odo, 40);
+    odo.finish();
+    CHECK(trk.calls == 40);
+    REQUIRE(est.frames.size() == 20);
+    for (std::size_t k = 0; k < est.frames.size(); ++k) CHECK(est.frames[k] == 2 * kMs + 100 * kMs * static_cast<std::int64_t>(k));
+    // 0 publishes everything; 20 Hz at 20 Hz too.
+    for (const double hz : {0.0, 20.0}) {
+      FakeTracker t2;
+      FakeEstimator e2;
+      pipeline::Odometry o2(t2, e2, {hz});
+      stream(o2, 40);
+      o2.finish();
+      CHECK(e2.frames.size() == 40);
+    }
+  }
+
+  TEST_CASE("odometry: a frame the IMU never passes waits, and finish() hands it on") {
+    FakeTracker trk;
+    FakeEstimator est;
+    pipeline::Odometry odo(trk, est);
+    const cv::Mat img(48, 64, CV_8UC1, cv::Scalar(0));
+    odo.add_imu(imu_at(0));
+    odo.add_image(10 * kMs, img);
+    CHECK(odo.pending() == 1);
+    CHECK(est.frames.empty());
+    odo.add_imu(imu_at(5 * kMs));
+    CHECK(odo.pending() == 1);
+    odo.add_imu(imu_at(10 * kMs));  // at the frame time: enough (no interpolation needed)
+    CHECK(odo.pending() == 0);
+    odo.add_image(60 * kMs, img);
+    CHECK(odo.pending() == 1);
+    odo.finish();
+    CHECK(odo.pending() == 0);
+    CHECK(est.frames.size() == 2);
+  }
+
+  TEST_CASE("odometry: bad input") {
+    FakeTracker trk;
+    FakeEstimator est;
+    pipeline::Odometry odo(trk, est);
+    const cv::Mat img(48, 64, CV_8UC1, cv::Scalar(0));
+    odo.add_image(100 * kMs, img);
+    CHECK_THROWS_WITH_AS(odo.add_image(100 * kMs, img), test::contains("is not after the previous at 100000000 ns"),
+                         Error);
+    CHECK_THROWS_WITH_AS(odo.add_image(50 * kMs, img), test::contains("timestamps must increase"), Error);
+    const cv::Mat color(48, 64, CV_8UC3, cv::Scalar(0, 0, 0));
+    CHECK_THROWS_WITH_AS(odo.add_image(200 * kMs, color), test::contains("8-bit single-channel"), Error);
+    CHECK_THROWS_WITH_AS(odo.add_image(300 * kMs, cv::Mat()), test::contains("8-bit single-channel"), Error);
+    CHECK_THROWS_AS(pipeline::Odometry(trk, est, {-1.0}), Error);
+    CHECK(trk.calls == 1);  // nothing bad reached the tracker
+  }
+}
