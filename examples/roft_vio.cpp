@@ -249,9 +249,10 @@ int main(int argc, char** argv) {
       for (const auto& s : r.states) est.push_back({s.t_ns, s.p_w_b, s.q_w_b});
       eval::EvalOptions eo;  // evo's defaults: nearest stamp within 0.01 s, SE3 Umeyama, RPE delta 1 frame
       const eval::EvalResult ev = eval::evaluate(gt, est, eo);
-      eval::EvalOptions eo3 = eo;
-      eo3.align.mode = eval::AlignMode::sim3;
-      const eval::EvalResult ev3 = eval::evaluate(gt, est, eo3);
+      // The Sim3 scale on the poses already matched (Umeyama's scale does not change under the SE3 fit).
+      eval::AlignOptions sim3;
+      sim3.mode = eval::AlignMode::sim3;
+      const double sim3_scale = eval::align(ev.ref, ev.est, sim3).transform.s;
       nlohmann::json j = {{"tracker", o.tracker},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},
@@ -264,7 +265,7 @@ int main(int argc, char** argv) {
                           {"rpe_median", ev.rpe.stats.median},
                           {"rpe_max", ev.rpe.stats.max},
                           {"pairs", ev.rpe.errors.size()},
-                          {"sim3_scale", ev3.alignment.s},
+                          {"sim3_scale", sim3_scale},
                           {"initializations", inits},
                           {"resets", resets},
                           {"frames_per_second", static_cast<double>(r.records.size()) / r.wall_s},
@@ -274,7 +275,7 @@ int main(int argc, char** argv) {
       std::printf("roft_vio: against %s: ATE (SE3) rmse %.4f m, mean %.4f, median %.4f, max %.4f over %zu poses; "
                   "RPE (1 frame) rmse %.4f m over %zu pairs; Sim3 scale %.4f\n",
                   ds.groundtruth_path.c_str(), ev.ate.stats.rmse, ev.ate.stats.mean, ev.ate.stats.median,
-                  ev.ate.stats.max, ev.ate.errors.size(), ev.rpe.stats.rmse, ev.rpe.errors.size(), ev3.alignment.s);
+                  ev.ate.stats.max, ev.ate.errors.size(), ev.rpe.stats.rmse, ev.rpe.errors.size(), sim3_scale);
       const eval::plot::Color c = o.tracker == "raft" ? eval::plot::colors::ours : eval::plot::colors::klt;
       const std::string label = o.tracker == "raft" ? "ROFT (RAFT tracker)" : "KLT tracker";
       eval::plot::FigureOptions fo;
