@@ -44,6 +44,7 @@ const char* kUsage =
     "  --min-dist D             minimum feature distance, pixels (default 30)\n"
     "  --equalize on|off        CLAHE before tracking (default: on with klt, off with raft)\n"
     "  --fb on|off              KLT forward-backward check (default off)\n"
+    "  --refine on|off          sub-pixel photometric refinement of the flow's points (RefinedFlow; default off)\n"
     "  --frames N               stop after N frames (default: all)\n"
     "  --no-images              do not write the tracking images\n"
     "  --threads N              OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
@@ -55,7 +56,7 @@ struct Args {
   int iters = 6, max_cnt = 150, frames = -1, threads = 0;
   double min_dist = 30;
   int equalize = -1;  // -1: by backend
-  bool fb = false, images = true;
+  bool fb = false, images = true, refine = false;
 };
 
 const roft::examples::Cli cli("roft_track", kUsage);
@@ -97,6 +98,8 @@ Args parse(int argc, char** argv) {
       a.equalize = cli.onoff(s, value());
     } else if (s == "--fb") {
       a.fb = cli.onoff(s, value());
+    } else if (s == "--refine") {
+      a.refine = cli.onoff(s, value());
     } else if (s == "--frames") {
       a.frames = cli.number<int>(s, value(), 1, 1 << 30, "an integer >= 1");
     } else if (s == "--no-images") {
@@ -179,7 +182,8 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
 }
 
 template <class Camera, class Flow>
-void with_rejector(Flow flow, const Camera& cam, const roft::io::CameraStream& stream, const Args& a, const std::string& label) {
+void with_rejector_on(Flow flow, const Camera& cam, const roft::io::CameraStream& stream, const Args& a,
+                      const std::string& label) {
   using namespace roft::frontend;
   TrackerParams p;
   p.max_cnt = a.max_cnt;
@@ -194,6 +198,15 @@ void with_rejector(Flow flow, const Camera& cam, const roft::io::CameraStream& s
   else if (a.rejector == "fransac") go(FundamentalRansacRejector{});
   else if (a.rejector == "both") go(Both<KdTreeMotionRejector, FundamentalRansacRejector>{});
   else go(NoRejection{});
+}
+
+/// With --refine on, the flow is wrapped in RefinedFlow (photometric sub-pixel refinement).
+template <class Camera, class Flow>
+void with_rejector(Flow flow, const Camera& cam, const roft::io::CameraStream& stream, const Args& a, const std::string& label) {
+  if (a.refine)
+    with_rejector_on(roft::flow::RefinedFlow<Flow>(std::move(flow)), cam, stream, a, label + ", refined");
+  else
+    with_rejector_on(std::move(flow), cam, stream, a, label);
 }
 
 template <class Camera>

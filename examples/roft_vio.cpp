@@ -2,13 +2,15 @@
 // sliding-window estimator, over an EuRoC/ASL folder, with the evaluation when ground truth exists.
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
-//            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE]
+//            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off] [--features]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
 // 0.5, 6 iterations, KD-tree rejector), out = roft_vio_out. The KLT tracker is VINS-Mono's front end
 // (CLAHE as the config's `equalize`, 21x21 pyramidal KLT, fundamental-matrix RANSAC at F_threshold).
 // --publish-hz: frames per second handed to the estimator (default: the config's `freq`; 0: all).
+// --refine on: RAFT's points refined on the full-resolution images (flow::RefinedFlow, roft's
+// addition to the paper's tracker; default off). --features: also write every frame's feature message.
 //
 // The stream is replayed as a robot would see it: IMU samples and images merged by timestamp (the
 // IMU up to an image's time first), fed to pipeline::Odometry.
@@ -18,6 +20,7 @@
 //   trajectory.csv      EuRoC state layout: t [ns], p, q (w x y z), v, b_w, b_a
 //   frames.csv          per image: t [ns], features, published, estimated, track_ms, estimate_ms
 //   events.txt          initialization attempts, resets, dropped frames
+//   features.csv        with --features: timestamp_ns,id,u,v,x,y,vx,vy,track_count per feature per frame
 //   with ground truth:  metrics.json (ATE SE3 and RPE delta 1 frame, evo's definitions),
 //                       trajectory_xy.png (top view, ours green / KLT purple), ate_over_time.png
 // Exit status: 0 done, 1 failed (bad data, the estimator never initialized), 2 bad usage.
@@ -54,7 +57,7 @@ namespace {
 
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
-    "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE]\n"
+    "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off] [--features]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
     "  --config FILE     VINS-Mono / VINS-Fusion YAML (default " ROFT_DEFAULT_CONFIG ")\n"
@@ -62,7 +65,9 @@ const char* kUsage =
     "  --out DIR         output folder (default roft_vio_out)\n"
     "  --frames N        only the first N images\n"
     "  --publish-hz HZ   frames per second given to the estimator (default: the config's freq; 0: all)\n"
-    "  --scale S, --iters N, --weights FILE   RAFT: input scale (0.5), GRU iterations (6), checkpoint\n";
+    "  --scale S, --iters N, --weights FILE   RAFT: input scale (0.5), GRU iterations (6), checkpoint\n"
+    "  --refine on|off   RAFT: refine each point on the full-resolution images (default off)\n"
+    "  --features        also write DIR/features.csv (every frame's feature message)\n";
 
 struct Options {
   std::string dataset = ROFT_DEFAULT_DATASET, config = ROFT_DEFAULT_CONFIG, tracker = "raft", out = "roft_vio_out";
@@ -71,6 +76,26 @@ struct Options {
   double publish_hz = -1;  // < 0: the config's freq
   float scale = 0.5f;
   int iters = 6;
+  bool refine = false, features = false;
+};
+
+/// The tracker, with each frame's feature message optionally appended to a CSV (roft_track's format).
+template <class Tracker>
+struct RecordingTracker {
+  Tracker& tracker;
+  std::ofstream* csv = nullptr;
+  frontend::FeatureFrame track(std::int64_t t_ns, const cv::Mat& img) {
+    frontend::FeatureFrame f = tracker.track(t_ns, img);
+    if (csv) {
+      char line[256];
+      for (const auto& o : f.features) {
+        std::snprintf(line, sizeof line, "%lld,%d,%.4f,%.4f,%.8f,%.8f,%.8f,%.8f,%d\n", static_cast<long long>(t_ns), o.id,
+                      o.uv.x(), o.uv.y(), o.xyz1.x(), o.xyz1.y(), o.velocity.x(), o.velocity.y(), o.track_count);
+        *csv << line;
+      }
+    }
+    return f;
+  }
 };
 
 struct Result {
@@ -81,10 +106,18 @@ struct Result {
 };
 
 template <class Tracker>
-Result run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, const Options& o) {
+Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, const Options& o) {
   estimator::SlidingWindow<10> est(estimator::EstimatorParams::from_config(cfg));
   pipeline::OdometryParams op;
   op.publish_hz = o.publish_hz >= 0 ? o.publish_hz : cfg.freq;
+  std::ofstream csv;
+  if (o.features) {
+    fs::create_directories(o.out);
+    csv.open(o.out + "/features.csv");
+    require(static_cast<bool>(csv), o.out + "/features.csv: cannot write");
+    csv << "timestamp_ns,id,u,v,x,y,vx,vy,track_count\n";
+  }
+  RecordingTracker<Tracker> tracker{raw_tracker, o.features ? &csv : nullptr};
   pipeline::Odometry odo(tracker, est, op);
   const auto& images = ds.cameras[0].images;
   const int n = std::min<int>(o.frames, static_cast<int>(images.size()));
@@ -186,6 +219,8 @@ int main(int argc, char** argv) {
     else if (s == "--scale") o.scale = cli.number<float>(s, value(), 0.05f, 4.0f, "a scale in [0.05, 4]");
     else if (s == "--iters") o.iters = cli.integer(s, value(), 1);
     else if (s == "--weights") o.weights = value();
+    else if (s == "--refine") o.refine = cli.onoff(s, value());
+    else if (s == "--features") o.features = true;
     else cli.usage_error("unknown argument " + s);
   }
   try {
@@ -196,9 +231,9 @@ int main(int argc, char** argv) {
     for (const auto& w : warnings) std::fprintf(stderr, "roft_vio: warning: %s\n", w.c_str());
     const io::VinsConfig cfg = io::read_vins_config(o.config);
     const Camera cam = cfg.camera<Camera>();
-    std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s\n", ds.root.c_str(),
+    std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s%s\n", ds.root.c_str(),
                 ds.cameras[0].images.size(), ds.imu.size(), ds.groundtruth.empty() ? "" : ", ground truth",
-                o.config.c_str(), o.tracker.c_str());
+                o.config.c_str(), o.tracker.c_str(), o.tracker == "raft" && o.refine ? " (refined)" : "");
     frontend::TrackerParams tp;
     tp.max_cnt = cfg.max_cnt;
     tp.min_dist = cfg.min_dist;
@@ -215,10 +250,16 @@ int main(int argc, char** argv) {
       raft::VideoOptions vo;
       vo.scale = o.scale;
       vo.iters = o.iters;
-      frontend::FeatureTracker<flow::RaftFlow<raft::RaftSmall>, frontend::KdTreeMotionRejector, frontend::GfttDetector,
-                               Camera>
-          t(flow::RaftFlow<raft::RaftSmall>(o.weights, vo), {}, {}, cam, tp);
-      r = run(t, ds, cfg, o);
+      using Raft = flow::RaftFlow<raft::RaftSmall>;
+      if (o.refine) {
+        frontend::FeatureTracker<flow::RefinedFlow<Raft>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
+            flow::RefinedFlow<Raft>(Raft(o.weights, vo)), {}, {}, cam, tp);
+        r = run(t, ds, cfg, o);
+      } else {
+        frontend::FeatureTracker<Raft, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
+            Raft(o.weights, vo), {}, {}, cam, tp);
+        r = run(t, ds, cfg, o);
+      }
     }
     write_outputs(r, ds, o);
     const std::int64_t t0 = ds.cameras[0].images.front().t_ns;
@@ -254,6 +295,7 @@ int main(int argc, char** argv) {
       sim3.mode = eval::AlignMode::sim3;
       const double sim3_scale = eval::align(ev.ref, ev.est, sim3).transform.s;
       nlohmann::json j = {{"tracker", o.tracker},
+                          {"refine", o.refine},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},
                           {"ate_rmse", ev.ate.stats.rmse},

@@ -62,6 +62,8 @@ roft_test(test_frontend frontend/test_rejectors.cpp frontend/test_feature_tracke
 add_test(NAME frontend COMMAND test_frontend --test-suite=frontend)
 add_test(NAME eval.epipolar COMMAND test_frontend --test-suite=eval)
 add_test(NAME raft.small COMMAND test_raft --test-suite=raft_small)
+roft_test(test_flow flow/test_photometric_refinement.cpp)
+add_test(NAME flow.refinement COMMAND test_flow)
 
 if(_torch)
   add_test(NAME weights_tools.make_large_reference

@@ -43,3 +43,16 @@ if(TARGET roft_eval AND EXISTS ${ROFT_SHARED_DIR}/data/peers/evo/V102.txt)
     message(STATUS "roft: ${ROFT_PYTHON} lacks numpy; eval.vs_numpy is not registered")
   endif()
 endif()
+
+# roft_compare: two estimates in the same figures, and its errors.
+if(TARGET roft_compare)
+  set(_ed ${CMAKE_CURRENT_SOURCE_DIR}/eval/data)
+  set(_co ${CMAKE_CURRENT_BINARY_DIR}/roft_compare)
+  add_test(NAME examples.roft_compare.plots
+           COMMAND sh -c "rm -rf '${_co}' && $<TARGET_FILE:roft_compare> '${_ed}/gt.csv' --est 'RAFT=${_ed}/est_sim3.tum' --est 'KLT=${_ed}/est_sim3.tum' --out '${_co}' && for f in trajectory_xy rpe_over_time rpe_box ate_over_time; do test -s '${_co}/'$f.png || exit 1; done")
+  set_tests_properties(examples.roft_compare.plots PROPERTIES PASS_REGULAR_EXPRESSION "KLT +ATE \\(SE3\\) rmse")
+  add_test(NAME examples.roft_compare.bad_est COMMAND sh -c "$<TARGET_FILE:roft_compare> '${_ed}/gt.csv' --est '${_ed}/est_sim3.tum' --out '${_co}'; echo rc=$?")
+  set_tests_properties(examples.roft_compare.bad_est PROPERTIES PASS_REGULAR_EXPRESSION "--est expects LABEL=FILE.*rc=2")
+  add_test(NAME examples.roft_compare.malformed COMMAND sh -c "$<TARGET_FILE:roft_compare> '${_ed}/gt.csv' --est 'A=${_ed}/malformed.tum' --out '${_co}'; echo rc=$?")
+  set_tests_properties(examples.roft_compare.malformed PROPERTIES PASS_REGULAR_EXPRESSION "malformed.tum:4: expected 8.*rc=1")
+endif()

@@ -3,6 +3,7 @@
 
 #include "roft/flow/flow_policy.hpp"
 #include "roft/flow/klt_flow.hpp"
+#include "roft/flow/photometric_refinement.hpp"
 #include "roft/flow/raft_flow.hpp"
 #include "roft/frontend/detector.hpp"
 #include "roft/frontend/draw_tracks.hpp"

@@ -29,3 +29,28 @@ if(TARGET roft_simulate)
   add_test(NAME examples.roft_simulate.bad_start COMMAND sh -c "$<TARGET_FILE:roft_simulate> --preset normal --random 1 --start -3 --out x; echo rc=$?")
   set_tests_properties(examples.roft_simulate.bad_start PROPERTIES PASS_REGULAR_EXPRESSION "--start expects a time >= 0 in seconds, got '-3'.*rc=2")
 endif()
+
+# bench/track_vs_truth.py on a rendered sequence (1 s of MH_05's motion, noise off, depth on): the
+# steps of KLT and of the refined RAFT tracker against the rendered ground truth, bound 0.1 px median
+# (measured 0.023 and 0.033 px); the unrefined RAFT-small (scale 0.5, 4 iterations) measures 0.196 px
+# there and must fail the same bound. Then the script's error on a bad file.
+if(TARGET roft_simulate AND TARGET roft_track)
+  execute_process(COMMAND ${ROFT_PYTHON} -c "import numpy, PIL" RESULT_VARIABLE _np_pil_rc OUTPUT_QUIET ERROR_QUIET)
+  if(_np_pil_rc EQUAL 0)
+    set(_tv ${CMAKE_CURRENT_BINARY_DIR}/track_vs_truth)
+    set(_tvpy ${PROJECT_SOURCE_DIR}/bench/track_vs_truth.py)
+    set(_tvgt ${CMAKE_CURRENT_SOURCE_DIR}/data/estimator/MH_05_gt_61s_40hz.csv)
+    add_test(NAME bench.track_vs_truth
+             COMMAND sh -c "rm -rf '${_tv}' && $<TARGET_FILE:roft_simulate> --preset normal --trajectory '${_tvgt}' --start 12 --duration 1 --seed 3 --noise off --depth on --out '${_tv}/seq' > /dev/null && $<TARGET_FILE:roft_track> '${_tv}/seq' --flow klt --no-images --out '${_tv}/klt' > /dev/null && $<TARGET_FILE:roft_track> '${_tv}/seq' --flow raft --refine on --iters 4 --no-images --out '${_tv}/raft' && ${ROFT_PYTHON} '${_tvpy}' '${_tv}/seq' '${_tv}/klt/features.csv' '${_tv}/raft/features.csv' --max-step-error 0.1")
+    set_tests_properties(bench.track_vs_truth PROPERTIES PASS_REGULAR_EXPRESSION "refined, rejector kdtree: 21 frames.*raft/features.csv: [0-9]+ tracks"
+                         FIXTURES_SETUP track_vs_truth_seq)
+    add_test(NAME bench.track_vs_truth.unrefined_raft
+             COMMAND sh -c "$<TARGET_FILE:roft_track> '${_tv}/seq' --flow raft --iters 4 --no-images --out '${_tv}/raft_plain' > /dev/null && ${ROFT_PYTHON} '${_tvpy}' '${_tv}/seq' '${_tv}/raft_plain/features.csv' --max-step-error 0.1; echo rc=$?")
+    set_tests_properties(bench.track_vs_truth.unrefined_raft PROPERTIES PASS_REGULAR_EXPRESSION "median step error above 0.1 px.*raft_plain/features.csv.*rc=1"
+                         FIXTURES_REQUIRED track_vs_truth_seq)
+    add_test(NAME bench.track_vs_truth.bad_header
+             COMMAND sh -c "printf 'a,b,c\\n' > '${CMAKE_CURRENT_BINARY_DIR}/bad_features.csv' && ${ROFT_PYTHON} '${_tvpy}' '${_tv}/seq' '${CMAKE_CURRENT_BINARY_DIR}/bad_features.csv'; echo rc=$?")
+    set_tests_properties(bench.track_vs_truth.bad_header PROPERTIES PASS_REGULAR_EXPRESSION "bad_features.csv:1: expected the header.*rc=1"
+                         FIXTURES_REQUIRED track_vs_truth_seq)
+  endif()
+endif()

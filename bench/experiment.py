@@ -1,0 +1,251 @@
+#!/usr/bin/python3
+"""The paper's experiment (Table 1, Fig. 3-9) on the generator's harsh-condition sequences.
+
+    /usr/bin/python3 bench/experiment.py [--build build] [--data sim_data/exp] [--seeds 1,2]
+        [--duration 20] [--sequences MH_05_difficult,V1_03_difficult,V2_03_difficult]
+        [--presets normal,textureless,lighting,dark,aggressive] [--trackers raft,raft-refined,klt]
+        [--report docs/results.md] [--figures docs/results] [--report-only]
+
+For every seed, trajectory and preset it renders the sequence if it is missing (roft_simulate
+--preset P --trajectory ../shared/data/euroc/groundtruth/SEQ.csv --seed S --duration D --depth on),
+runs roft_vio with each tracker (raft: the paper's RAFT tracker, RAFT-small at scale 0.5 with 6
+iterations; raft-refined: the same with flow::RefinedFlow; klt: VINS-Mono's KLT front end) with
+examples/config/euroc_mono_imu.yaml, scores the tracks against the rendered ground truth
+(bench/track_vs_truth.py), and writes the report: the table (mean RPE, ATE RMSE, Sim3 scale, resets
+and failures per method), the tracker statistics, the run time per frame, and the figures of seed 1
+(roft_compare). Runs already done (their folder has metrics.json or failed.txt) are reused, so the
+experiment can be extended seed by seed; --report-only rewrites the report from what exists.
+Results depend on the machine only through floating-point round-off (one binary is deterministic).
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+TRACKERS = {
+    "raft": ["--tracker", "raft"],
+    "raft-refined": ["--tracker", "raft", "--refine", "on"],
+    "klt": ["--tracker", "klt"],
+}
+LABELS = {"raft": "RAFT (paper)", "raft-refined": "RAFT refined", "klt": "KLT"}
+
+
+def sh(cmd, log):
+    with open(log, "w") as f:
+        return subprocess.run([str(c) for c in cmd], stdout=f, stderr=subprocess.STDOUT).returncode
+
+
+def generate(args, seed, seq, preset):
+    out = Path(args.data) / f"s{seed}" / f"{seq}_{preset}"
+    if (out / "done").exists():
+        return out
+    out.mkdir(parents=True, exist_ok=True)
+    gt = ROOT.parent / "shared" / "data" / "euroc" / "groundtruth" / f"{seq}.csv"
+    t = time.time()
+    rc = sh([Path(args.build) / "examples" / "roft_simulate", "--preset", preset, "--trajectory", gt, "--seed", seed,
+             "--duration", args.duration, "--depth", "on", "--out", out], out / "simulate.log")
+    if rc != 0:
+        raise SystemExit(f"roft_simulate failed for {out} (see {out / 'simulate.log'})")
+    (out / "done").write_text(f"{time.time() - t:.1f} s\n")
+    return out
+
+
+def run_tracker(args, seq_dir, run_dir, tracker):
+    if (run_dir / "metrics.json").exists() or (run_dir / "failed.txt").exists():
+        return
+    run_dir.mkdir(parents=True, exist_ok=True)
+    cmd = [Path(args.build) / "examples" / "roft_vio", "--dataset", seq_dir, "--config",
+           ROOT / "examples" / "config" / "euroc_mono_imu.yaml", "--out", run_dir, "--features"] + TRACKERS[tracker]
+    t = time.time()
+    rc = sh(cmd, run_dir / "roft_vio.log")
+    if rc != 0 or not (run_dir / "metrics.json").exists():
+        (run_dir / "failed.txt").write_text(f"roft_vio exit status {rc} after {time.time() - t:.0f} s; see roft_vio.log\n")
+        return
+    rc = sh(["/usr/bin/python3", ROOT / "bench" / "track_vs_truth.py", seq_dir, run_dir / "features.csv", "--json",
+             run_dir / "track.json"], run_dir / "track_vs_truth.log")
+    if rc != 0:
+        raise SystemExit(f"track_vs_truth failed on {run_dir} (see track_vs_truth.log)")
+    (run_dir / "features.csv").unlink()  # large; track.json keeps its statistics
+
+
+def load_run(run_dir):
+    r = {"failed": (run_dir / "failed.txt").exists()}
+    if (run_dir / "metrics.json").exists():
+        r.update(json.loads((run_dir / "metrics.json").read_text()))
+    if (run_dir / "track.json").exists():
+        r["track"] = json.loads((run_dir / "track.json").read_text())[0]
+    frames = run_dir / "frames.csv"
+    if frames.exists():
+        rows = [l.split(",") for l in frames.read_text().splitlines()[1:] if l]
+        r["features_per_frame"] = sum(int(c[1]) for c in rows) / max(1, len(rows))
+    return r if (r["failed"] or "ate_rmse" in r) else None
+
+
+def mean(v):
+    v = [x for x in v if x is not None]
+    return sum(v) / len(v) if v else None
+
+
+def fmt(v, spec):
+    return "—" if v is None else format(v, spec)
+
+
+def figures(args, seed, seq, preset, runs_root):
+    out = Path(args.figures) / f"{seq}_{preset}"
+    if (out / "rpe_box.png").exists():
+        return out
+    ests = []
+    for t in args.trackers:
+        tum = runs_root / f"s{seed}" / f"{seq}_{preset}" / t / "trajectory.tum"
+        if tum.exists() and (tum.parent / "metrics.json").exists():
+            ests += ["--est", f"{LABELS[t]}={tum}"]
+    if not ests:
+        return None
+    gt = Path(args.data) / f"s{seed}" / f"{seq}_{preset}" / "mav0" / "state_groundtruth_estimate0" / "data.csv"
+    sh([Path(args.build) / "examples" / "roft_compare", gt, *ests, "--out", out, "--title", f"{seq[:5]} {preset}"],
+       Path(args.runs) / f"compare_{seq}_{preset}.log")
+    for f in ["ate_over_time.png", "rpe_over_time.png"]:  # keep the committed figures few
+        (out / f).unlink(missing_ok=True)
+    return out
+
+
+def report(args):
+    runs_root = Path(args.runs)
+    table, per_preset, times = [], {}, {t: [] for t in args.trackers}
+    seeds_done = set()
+    for seq in args.sequences:
+        for preset in args.presets:
+            row = {"seq": seq, "preset": preset, "by": {}}
+            for t in args.trackers:
+                runs = []
+                for seed in args.seeds:
+                    r = load_run(runs_root / f"s{seed}" / f"{seq}_{preset}" / t)
+                    if r is not None:
+                        runs.append(r)
+                        seeds_done.add(seed)
+                ok = [r for r in runs if not r["failed"]]
+                row["by"][t] = {
+                    "n": len(runs), "failed": len(runs) - len(ok),
+                    "rpe": mean([r["rpe_mean"] for r in ok]), "ate": mean([r["ate_rmse"] for r in ok]),
+                    "ate_all": [r["ate_rmse"] for r in ok],
+                    "scale": mean([r["sim3_scale"] for r in ok]),
+                    "resets": sum(r.get("resets", 0) for r in ok),
+                }
+                agg = per_preset.setdefault((preset, t), [])
+                agg += ok
+                times[t] += [r["track_ms"] for r in ok]
+            table.append(row)
+    L = []
+    L.append("# Results: the paper's experiment on the generator's sequences\n")
+    L.append(f"Generated by `/usr/bin/python3 bench/experiment.py` ({time.strftime('%Y-%m-%d')}): "
+             f"{len(args.sequences)} trajectories x {len(args.presets)} presets, seeds "
+             f"{', '.join(str(s) for s in sorted(seeds_done)) or '(none yet)'}, the first {args.duration} s of each "
+             "trajectory rendered by `roft_simulate` (752x480 at 20 Hz, IMU 200 Hz with EuRoC's noise; "
+             "`docs/simulator.md`), `roft_vio` with `examples/config/euroc_mono_imu.yaml` (10 Hz to the estimator), "
+             "evaluated as evo does (`evo_ape euroc GT EST -a`, `evo_rpe euroc GT EST -a --delta 1 --delta_unit f`, "
+             "translation, metres). Trackers: **RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
+             "warm start, KD-tree motion rejector (the paper's Algorithm 1); **RAFT refined** = the same with "
+             "`flow::RefinedFlow` (sub-pixel photometric refinement with gain/offset, roft's addition); **KLT** = "
+             "VINS-Mono's front end (CLAHE, 21x21 pyramidal LK, fundamental-matrix RANSAC). Means over seeds; "
+             "a failure is a run whose estimator never initialized.\n")
+    L.append("## Table 1: mean RPE [m] / ATE RMSE [m] (Sim3 scale), resets\n")
+    head = "| sequence | preset | " + " | ".join(LABELS[t] for t in args.trackers) + " | ATE KLT / RAFT |"
+    L.append(head)
+    L.append("|" + "---|" * (3 + len(args.trackers)))
+    for row in table:
+        cells = []
+        for t in args.trackers:
+            b = row["by"][t]
+            if b["n"] == 0:
+                cells.append("not run")
+                continue
+            c = f"{fmt(b['rpe'], '.4f')} / {fmt(b['ate'], '.3f')} ({fmt(b['scale'], '.3f')})"
+            if b["resets"]:
+                c += f", {b['resets']} reset(s)"
+            if b["failed"]:
+                c += f", **{b['failed']} of {b['n']} failed**"
+            cells.append(c)
+        k, r = row["by"].get("klt", {}).get("ate"), row["by"].get("raft", {}).get("ate")
+        ratio = fmt(k / r, ".2f") if k and r else "—"
+        L.append(f"| {row['seq'][:5]} | {row['preset']} | " + " | ".join(cells) + f" | {ratio} |")
+    L.append("")
+    L.append("## Per preset, over the three trajectories: ATE RMSE [m] (mean), tracker statistics\n")
+    L.append("Track errors are against the rendered ground truth (`bench/track_vs_truth.py`: the first "
+             "observation back-projected with the rendered depth, projected along the true poses): the "
+             "frame-to-frame step error and the error a track has accumulated after 10 frames (medians), the "
+             "step gain (1 = unbiased motion magnitude).\n")
+    L.append("| preset | tracker | runs | ATE RMSE | mean RPE | features/frame | step error [px] | error after 10 "
+             "frames [px] (p90) | step gain | track ms/frame |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
+    for preset in args.presets:
+        for t in args.trackers:
+            rs = per_preset.get((preset, t), [])
+            tr = [r["track"] for r in rs if "track" in r]
+            L.append(f"| {preset} | {LABELS[t]} | {len(rs)} | {fmt(mean([r['ate_rmse'] for r in rs]), '.3f')} | "
+                     f"{fmt(mean([r['rpe_mean'] for r in rs]), '.4f')} | "
+                     f"{fmt(mean([r.get('features_per_frame') for r in rs]), '.0f')} | "
+                     f"{fmt(mean([x['step_error_median_px'] for x in tr]), '.3f')} | "
+                     f"{fmt(mean([x['error_after_10_median_px'] for x in tr]), '.2f')} "
+                     f"({fmt(mean([x['error_after_10_p90_px'] for x in tr]), '.2f')}) | "
+                     f"{fmt(mean([x['step_gain'] for x in tr]), '.3f')} | "
+                     f"{fmt(mean([r['track_ms'] for r in rs]), '.0f')} |")
+    L.append("")
+    L.append("## Run time\n")
+    L.append(f"Tracking time per frame (mean over all runs, this machine, OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'all cores')}, "
+             "measured inside `roft_vio`, other jobs sharing the machine; "
+             "the estimator's time per published frame is in each run's metrics.json):\n")
+    for t in args.trackers:
+        L.append(f"- {LABELS[t]}: {fmt(mean(times[t]), '.0f')} ms/frame over {len(times[t])} runs")
+    L.append("")
+    L.append("## Figures (seed 1)\n")
+    for seq in args.sequences:
+        for preset in args.presets:
+            d = figures(args, args.seeds[0], seq, preset, runs_root)
+            if d is not None:
+                rel = os.path.relpath(d, Path(args.report).parent)
+                L.append(f"- {seq[:5]} {preset}: [trajectories]({rel}/trajectory_xy.png), [RPE box plot]({rel}/rpe_box.png)")
+    L.append("")
+    Path(args.report).write_text("\n".join(L) + "\n")
+    print(f"experiment: wrote {args.report}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", default=str(ROOT / "build"))
+    ap.add_argument("--data", default=str(ROOT / "sim_data" / "exp"))
+    ap.add_argument("--runs", default=str(ROOT / "sim_data" / "exp_runs"))
+    ap.add_argument("--seeds", default="1,2")
+    ap.add_argument("--duration", default="20")
+    ap.add_argument("--sequences", default="MH_05_difficult,V1_03_difficult,V2_03_difficult")
+    ap.add_argument("--presets", default="normal,textureless,lighting,dark,aggressive")
+    ap.add_argument("--trackers", default="raft,raft-refined,klt")
+    ap.add_argument("--report", default=str(ROOT / "docs" / "results.md"))
+    ap.add_argument("--figures", default=str(ROOT / "docs" / "results"))
+    ap.add_argument("--report-only", action="store_true")
+    args = ap.parse_args()
+    args.seeds = [int(s) for s in args.seeds.split(",")]
+    args.sequences = args.sequences.split(",")
+    args.presets = args.presets.split(",")
+    args.trackers = args.trackers.split(",")
+    for t in args.trackers:
+        if t not in TRACKERS:
+            raise SystemExit(f"--trackers: unknown tracker '{t}' (expected {', '.join(TRACKERS)})")
+    Path(args.runs).mkdir(parents=True, exist_ok=True)
+    if not args.report_only:
+        for seed in args.seeds:
+            for seq in args.sequences:
+                for preset in args.presets:
+                    seq_dir = generate(args, seed, seq, preset)
+                    for t in args.trackers:
+                        t0 = time.time()
+                        run_tracker(args, seq_dir, Path(args.runs) / f"s{seed}" / f"{seq}_{preset}" / t, t)
+                        print(f"experiment: seed {seed} {seq} {preset} {t}: {time.time() - t0:.0f} s", flush=True)
+    report(args)
+
+
+if __name__ == "__main__":
+    main()

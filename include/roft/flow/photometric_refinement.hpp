@@ -1,0 +1,273 @@
+// roft/flow/photometric_refinement.hpp — sub-pixel refinement of a flow backend's points, with an
+// affine brightness model, as a Flow policy wrapper.
+//
+// RAFT's flow is robust (large motion, lighting changes, weak texture) but, read at a corner, it is
+// a smooth field interpolated from a 1/8-resolution grid (1/16 at input scale 0.5): on the
+// generator's clean renders its frame-to-frame error at GFTT corners is 0.3-0.4 px (median) against
+// KLT's 0.07 px, and chained frame to frame a track drifts 1-2 px in 10 frames (bench/
+// track_vs_truth.py). RefinedFlow<Base> keeps Base's estimate as the starting point and refines it
+// on the full-resolution images by Gauss-Newton over a (2h+1)^2 patch around the query:
+//
+//   min_{d, α, β}  Σ_x [ I1'(p + d + x) − α I0(p + x) − β ]²          (I0 previous, I1' next image)
+//
+// with the displacement d (px) and a gain α and offset β absorbing a brightness change between the
+// frames (a gain jump, a flicker, auto-exposure), so the refinement does not undo what makes RAFT
+// robust. The refined d replaces Base's only when it is trustworthy: the iterations converged
+// (|Δd| < epsilon), it moved at most max_correction_px from Base's estimate, the gain is plausible,
+// the patch has texture (smallest eigenvalue of the 2x2 gradient structure tensor per pixel), and the
+// zero-mean normalized cross-correlation of the aligned patches is at least min_ncc. Otherwise
+// Base's estimate stands (ok[i] is Base's). Pixel convention: (0, 0) is the centre of the top-left
+// pixel; images are bilinearly interpolated, gradients are central differences.
+//
+// This step is roft's addition to the paper's tracker (which reads RAFT's flow alone); the
+// experiment reports both (docs/results.md).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Cholesky>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <utility>
+
+#include "roft/core/error.hpp"
+#include "roft/flow/flow_policy.hpp"
+
+namespace roft::flow {
+
+/// Settings of the refinement (defaults chosen on the generator's renders, docs/frontend.md).
+struct RefineParams {
+  int half_window = 5;              ///< patch is (2h+1)^2 pixels
+  int max_iterations = 10;          ///< Gauss-Newton steps
+  double epsilon_px = 0.01;         ///< converged when the displacement update is below this
+  double max_correction_px = 1.5;   ///< farthest the refined point may move from Base's estimate
+  double min_gain = 0.25, max_gain = 4.0;  ///< plausible brightness gain α between the frames
+  double min_eigenvalue = 4.0;      ///< smallest structure-tensor eigenvalue per pixel (DN^2 / px^2)
+  double min_ncc = 0.8;             ///< zero-mean NCC of the aligned patches
+};
+
+/// Why a point's refinement was or was not used (counted per frame in RefineStats).
+enum class RefineOutcome : std::uint8_t {
+  refined,          ///< accepted
+  not_tracked,      ///< Base had no estimate (ok = 0)
+  outside,          ///< the patch leaves one of the images
+  flat,             ///< too little texture
+  diverged,         ///< no convergence, singular system, or implausible gain
+  moved_too_far,    ///< converged farther than max_correction_px from Base's estimate
+  low_correlation,  ///< NCC below min_ncc
+};
+
+struct RefineStats {
+  int refined = 0, not_tracked = 0, outside = 0, flat = 0, diverged = 0, moved_too_far = 0, low_correlation = 0;
+  double mean_correction_px = 0;  ///< over the refined points
+  void count(RefineOutcome o) {
+    switch (o) {
+      case RefineOutcome::refined: ++refined; break;
+      case RefineOutcome::not_tracked: ++not_tracked; break;
+      case RefineOutcome::outside: ++outside; break;
+      case RefineOutcome::flat: ++flat; break;
+      case RefineOutcome::diverged: ++diverged; break;
+      case RefineOutcome::moved_too_far: ++moved_too_far; break;
+      case RefineOutcome::low_correlation: ++low_correlation; break;
+    }
+  }
+};
+
+/// A frame prepared for refinement: intensities and central-difference gradients (CV_32F).
+struct RefineImage {
+  cv::Mat intensity, grad_x, grad_y;
+  RefineImage() = default;
+  explicit RefineImage(const cv::Mat& gray8) {
+    require(!gray8.empty() && gray8.type() == CV_8UC1,
+            "RefineImage: expected a non-empty 8-bit single-channel image, got type " + std::to_string(gray8.type()));
+    gray8.convertTo(intensity, CV_32F);
+    const cv::Mat k = (cv::Mat_<float>(1, 3) << -0.5f, 0.0f, 0.5f);
+    cv::filter2D(intensity, grad_x, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+    cv::filter2D(intensity, grad_y, CV_32F, k.t(), cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  }
+  int width() const { return intensity.cols; }
+  int height() const { return intensity.rows; }
+  /// True when (x, y) can be interpolated (inside [0, W-1] x [0, H-1]).
+  bool inside(double x, double y) const { return x >= 0 && y >= 0 && x <= width() - 1 && y <= height() - 1; }
+};
+
+namespace internal {
+/// Bilinear sample of a CV_32F image at (x, y), which must be inside.
+inline float bilinear(const cv::Mat& m, double x, double y) {
+  const int x0 = std::min(static_cast<int>(x), m.cols - 2), y0 = std::min(static_cast<int>(y), m.rows - 2);
+  const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+  const float* r0 = m.ptr<float>(y0) + x0;
+  const float* r1 = m.ptr<float>(y0 + 1) + x0;
+  return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+}
+}  // namespace internal
+
+/// The refinement of one point: displacement d (px), gain and offset, and the outcome.
+struct RefineResult {
+  Eigen::Vector2d d = Eigen::Vector2d::Zero();
+  double gain = 1, offset = 0, ncc = 0;
+  int iterations = 0;
+  RefineOutcome outcome = RefineOutcome::diverged;
+};
+
+/// Refines the displacement d0 of point p (pixels of `prev`) into `next` (see the header comment).
+/// On any outcome but `refined`, result.d is d0.
+inline RefineResult refine_point(const RefineImage& prev, const RefineImage& next, const Eigen::Vector2d& p,
+                                 const Eigen::Vector2d& d0, const RefineParams& params = {}) {
+  RefineResult res;
+  res.d = d0;
+  const int h = params.half_window, n = (2 * h + 1) * (2 * h + 1);
+  if (!prev.inside(p.x() - h, p.y() - h) || !prev.inside(p.x() + h, p.y() + h)) {
+    res.outcome = RefineOutcome::outside;
+    return res;
+  }
+  // The template and its texture.
+  Eigen::VectorXd T(n);
+  Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+  for (int j = -h, k = 0; j <= h; ++j)
+    for (int i = -h; i <= h; ++i, ++k) {
+      T[k] = internal::bilinear(prev.intensity, p.x() + i, p.y() + j);
+      const double gx = internal::bilinear(prev.grad_x, p.x() + i, p.y() + j);
+      const double gy = internal::bilinear(prev.grad_y, p.x() + i, p.y() + j);
+      S += Eigen::Vector2d(gx, gy) * Eigen::RowVector2d(gx, gy);
+    }
+  const double lambda_min = 0.5 * (S.trace() - std::sqrt(std::pow(S(0, 0) - S(1, 1), 2) + 4 * S(0, 1) * S(0, 1)));
+  if (lambda_min / n < params.min_eigenvalue) {
+    res.outcome = RefineOutcome::flat;
+    return res;
+  }
+  Eigen::Vector2d d = d0;
+  double alpha = 1, beta = 0;
+  Eigen::VectorXd I(n);
+  auto sample_next = [&](const Eigen::Vector2d& dd) {
+    const double x0 = p.x() + dd.x(), y0 = p.y() + dd.y();
+    if (!next.inside(x0 - h, y0 - h) || !next.inside(x0 + h, y0 + h)) return false;
+    for (int j = -h, k = 0; j <= h; ++j)
+      for (int i = -h; i <= h; ++i, ++k) I[k] = internal::bilinear(next.intensity, x0 + i, y0 + j);
+    return true;
+  };
+  if (!sample_next(d)) {
+    res.outcome = RefineOutcome::outside;
+    return res;
+  }
+  // Gain and offset start from the patches' moments at Base's estimate.
+  {
+    const double mt = T.mean(), mi = I.mean();
+    const double st = std::sqrt((T.array() - mt).square().mean()), si = std::sqrt((I.array() - mi).square().mean());
+    alpha = st > 1e-6 ? si / st : 1.0;
+    beta = mi - alpha * mt;
+  }
+  bool converged = false;
+  for (int it = 0; it < params.max_iterations; ++it) {
+    res.iterations = it + 1;
+    const double x0 = p.x() + d.x(), y0 = p.y() + d.y();
+    if (!next.inside(x0 - h, y0 - h) || !next.inside(x0 + h, y0 + h)) {
+      res.outcome = RefineOutcome::outside;
+      res.d = d0;
+      return res;
+    }
+    Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d b = Eigen::Vector4d::Zero();
+    for (int j = -h, k = 0; j <= h; ++j)
+      for (int i = -h; i <= h; ++i, ++k) {
+        const double xs = x0 + i, ys = y0 + j;
+        const double r = internal::bilinear(next.intensity, xs, ys) - alpha * T[k] - beta;
+        const Eigen::Vector4d J(internal::bilinear(next.grad_x, xs, ys), internal::bilinear(next.grad_y, xs, ys), -T[k],
+                                -1.0);
+        H.noalias() += J * J.transpose();
+        b.noalias() += J * r;
+      }
+    const Eigen::LDLT<Eigen::Matrix4d> ldlt(H);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * H.trace())) break;
+    const Eigen::Vector4d delta = -ldlt.solve(b);
+    if (!delta.allFinite()) break;
+    d += delta.head<2>();
+    alpha += delta[2];
+    beta += delta[3];
+    if (delta.head<2>().norm() < params.epsilon_px) {
+      converged = true;
+      break;
+    }
+  }
+  if (!converged || !(alpha >= params.min_gain && alpha <= params.max_gain)) {
+    res.outcome = RefineOutcome::diverged;
+    return res;
+  }
+  if ((d - d0).norm() > params.max_correction_px) {
+    res.outcome = RefineOutcome::moved_too_far;
+    return res;
+  }
+  if (!sample_next(d)) {
+    res.outcome = RefineOutcome::outside;
+    return res;
+  }
+  const Eigen::ArrayXd tz = T.array() - T.mean(), iz = I.array() - I.mean();
+  const double den = std::sqrt((tz.square().sum()) * (iz.square().sum()));
+  res.ncc = den > 0 ? (tz * iz).sum() / den : 0.0;
+  res.gain = alpha;
+  res.offset = beta;
+  if (res.ncc < params.min_ncc) {
+    res.outcome = RefineOutcome::low_correlation;
+    return res;
+  }
+  res.d = d;
+  res.outcome = RefineOutcome::refined;
+  return res;
+}
+
+/// A Flow policy: Base's flow, refined per point on the full-resolution images (header comment).
+template <FlowPolicy Base>
+class RefinedFlow {
+ public:
+  explicit RefinedFlow(Base base, const RefineParams& params = {}) : base_(std::move(base)), params_(params) {
+    require(params.half_window >= 1 && params.max_iterations >= 1 && params.max_correction_px > 0,
+            "RefinedFlow: half_window and max_iterations must be >= 1 and max_correction_px > 0");
+  }
+
+  void reset(const cv::Mat& first) {
+    base_.reset(first);
+    prev_ = RefineImage(first);
+  }
+
+  void track(const cv::Mat& next, std::span<const Eigen::Vector2f> queries, std::span<Eigen::Vector2f> flow,
+             std::span<std::uint8_t> ok) {
+    require(!prev_.intensity.empty(), "RefinedFlow: track() before reset()");
+    base_.track(next, queries, flow, ok);
+    RefineImage cur(next);
+    stats_ = {};
+    double moved = 0;
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      if (!ok[i]) {
+        stats_.count(RefineOutcome::not_tracked);
+        continue;
+      }
+      const RefineResult r =
+          refine_point(prev_, cur, queries[i].cast<double>(), flow[i].cast<double>(), params_);
+      stats_.count(r.outcome);
+      if (r.outcome == RefineOutcome::refined) {
+        moved += (r.d - flow[i].cast<double>()).norm();
+        flow[i] = r.d.cast<float>();
+      }
+    }
+    stats_.mean_correction_px = stats_.refined > 0 ? moved / stats_.refined : 0.0;
+    prev_ = std::move(cur);
+  }
+
+  /// What happened to the last frame's points.
+  const RefineStats& last_stats() const { return stats_; }
+  const RefineParams& params() const { return params_; }
+  Base& base() { return base_; }
+  const Base& base() const { return base_; }
+
+ private:
+  Base base_;
+  RefineParams params_;
+  RefineImage prev_;
+  RefineStats stats_;
+};
+
+}  // namespace roft::flow
