@@ -21,3 +21,7 @@ target_link_libraries(bench_estimator PRIVATE roft::roft roft_build_flags benchm
 add_executable(estimator_real estimator_real.cpp)
 target_link_libraries(estimator_real PRIVATE roft::roft roft_build_flags)
 target_compile_definitions(estimator_real PRIVATE ROFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_frontend bench_frontend.cpp)
+target_link_libraries(bench_frontend PRIVATE roft::roft roft_build_flags benchmark::benchmark)
+target_compile_definitions(bench_frontend PRIVATE ROFT_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")

@@ -5,6 +5,7 @@
         [--duration 20] [--sequences MH_05_difficult,V1_03_difficult,V2_03_difficult]
         [--presets normal,textureless,lighting,dark,aggressive] [--trackers raft,raft-refined,klt]
         [--report docs/results.md] [--figures docs/results] [--report-only]
+        [--umavi dark,lighting,textureless] [--umavi-duration 30] [--umavi-seeds 1] [--jobs N]
 
 For every seed, trajectory and preset it renders the sequence if it is missing (roft_simulate
 --preset P --trajectory ../shared/data/euroc/groundtruth/SEQ.csv --seed S --duration D --depth on),
@@ -15,9 +16,17 @@ examples/config/euroc_mono_imu.yaml, scores the tracks against the rendered grou
 and failures per method), the tracker statistics, the run time per frame, and the figures of seed 1
 (roft_compare). Runs already done (their folder has metrics.json or failed.txt) are reused, so the
 experiment can be extended seed by seed; --report-only rewrites the report from what exists.
+UMA-VI part (the paper's Fig. 7-9, made measurable): closed-loop random trajectories (roft_simulate
+--random SEED --closed-loop) rendered with UMA-VI's cam2 profile under examples/scenarios/umavi_dark,
+umavi_sunover (lighting) and umavi_textureless, run with examples/config/umavi_cam2_mono_imu.yaml;
+reported: the estimate's end-point error after aligning its first pose to the ground truth (evo's
+--align_origin), as a fraction of the path length over the same span — on a closed loop this is
+how far the estimate ends from where it started, the paper's UMA-VI criterion — beside the
+plain distance between the estimate's first and last positions.
 Results depend on the machine only through floating-point round-off (one binary is deterministic).
 """
 import argparse
+import concurrent.futures
 import json
 import os
 import subprocess
@@ -70,6 +79,111 @@ def run_tracker(args, seq_dir, run_dir, tracker):
     if rc != 0:
         raise SystemExit(f"track_vs_truth failed on {run_dir} (see track_vs_truth.log)")
     (run_dir / "features.csv").unlink()  # large; track.json keeps its statistics
+
+
+UMAVI_SCENARIOS = {"dark": "umavi_dark", "lighting": "umavi_sunover", "textureless": "umavi_textureless"}
+
+
+def generate_umavi(args, seed, preset):
+    out = Path(args.data) / f"umavi_s{seed}" / preset
+    if (out / "done").exists():
+        return out
+    out.mkdir(parents=True, exist_ok=True)
+    rc = sh([Path(args.build) / "examples" / "roft_simulate", "--scenario",
+             ROOT / "examples" / "scenarios" / f"{UMAVI_SCENARIOS[preset]}.json", "--random", seed, "--closed-loop",
+             "--seed", seed, "--duration", args.umavi_duration, "--out", out], out / "simulate.log")
+    if rc != 0:
+        raise SystemExit(f"roft_simulate failed for {out} (see {out / 'simulate.log'})")
+    (out / "done").write_text("ok\n")
+    return out
+
+
+def read_tum(path):
+    rows = []
+    for line in open(path):
+        if line.strip() and not line.startswith("#"):
+            rows.append([float(v) for v in line.split()])
+    return rows
+
+
+def read_gt_positions(csv):
+    t, p, q = [], [], []
+    for line in open(csv):
+        if line.startswith("#") or not line.strip():
+            continue
+        c = line.split(",")
+        t.append(int(c[0]) * 1e-9)
+        p.append([float(v) for v in c[1:4]])
+        q.append([float(v) for v in c[4:8]])  # w x y z
+    return t, p, q
+
+
+def loop_closure_error(seq_dir, tum_path):
+    """End-point error after origin alignment / path length, and the estimate's end-to-start distance."""
+    import numpy as np
+    est = np.array(read_tum(tum_path))
+    t, p, q = read_gt_positions(Path(seq_dir) / "mav0" / "state_groundtruth_estimate0" / "data.csv")
+    t, p, q = np.array(t), np.array(p), np.array(q)
+
+    def R_of(w, x, y, z):
+        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    i0 = int(np.argmin(abs(t - est[0, 0])))
+    i1 = int(np.argmin(abs(t - est[-1, 0])))
+    R_gt0 = R_of(*q[i0])
+    R_est0 = R_of(est[0, 7], est[0, 4], est[0, 5], est[0, 6])
+    R = R_gt0 @ R_est0.T  # origin alignment: the estimate's first pose onto the ground truth's
+    p_end = p[i0] + R @ (est[-1, 1:4] - est[0, 1:4])
+    path = float(np.sum(np.linalg.norm(np.diff(p[i0:i1 + 1], axis=0), axis=1)))
+    return {"end_error_m": float(np.linalg.norm(p_end - p[i1])), "path_m": path,
+            "end_error_ratio": float(np.linalg.norm(p_end - p[i1]) / path) if path > 0 else None,
+            "est_end_to_start_m": float(np.linalg.norm(est[-1, 1:4] - est[0, 1:4])),
+            "gt_end_to_start_m": float(np.linalg.norm(p[i1] - p[i0])), "t_init_s": float(est[0, 0] - t[0])}
+
+
+def run_umavi(args, seed, preset):
+    seq_dir = generate_umavi(args, seed, preset)
+    for t in args.trackers:
+        run_dir = Path(args.runs) / f"umavi_s{seed}" / preset / t
+        if (run_dir / "metrics.json").exists() or (run_dir / "failed.txt").exists():
+            continue
+        run_dir.mkdir(parents=True, exist_ok=True)
+        t0 = time.time()
+        rc = sh([Path(args.build) / "examples" / "roft_vio", "--dataset", seq_dir, "--config",
+                 ROOT / "examples" / "config" / "umavi_cam2_mono_imu.yaml", "--out", run_dir] + TRACKERS[t],
+                run_dir / "roft_vio.log")
+        if rc != 0 or not (run_dir / "metrics.json").exists():
+            (run_dir / "failed.txt").write_text(f"roft_vio exit status {rc}; see roft_vio.log\n")
+        print(f"experiment: UMA-VI seed {seed} {preset} {t}: {time.time() - t0:.0f} s", flush=True)
+
+
+def umavi_report(args, L):
+    L.append("## UMA-VI profile, closed loops (the paper's Fig. 7-9)\n")
+    L.append(f"Random closed-loop trajectories ({args.umavi_duration} s, `roft_simulate --random SEED --closed-loop`) "
+             "with UMA-VI's cam2 and IMU (`examples/config/umavi_cam2_mono_imu.yaml`). End error: the estimate's last "
+             "position after aligning its first pose to the ground truth (evo's `--align_origin`), over the path "
+             "length of the same span; the estimate's own end-to-start distance and the ground truth's over the "
+             "same span (not zero: the estimate starts at initialization) beside it; ATE after SE3 alignment.\n")
+    L.append("| preset | seed | tracker | end error / path | end error [m] | path [m] | est. end-to-start [m] "
+             "(truth) | ATE RMSE [m] | init at [s] |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
+    for preset in args.umavi:
+        for seed in args.umavi_seeds:
+            seq_dir = Path(args.data) / f"umavi_s{seed}" / preset
+            for t in args.trackers:
+                run_dir = Path(args.runs) / f"umavi_s{seed}" / preset / t
+                if (run_dir / "failed.txt").exists():
+                    L.append(f"| {preset} | {seed} | {LABELS[t]} | **failed** (never initialized) | | | | | |")
+                    continue
+                if not (run_dir / "metrics.json").exists():
+                    continue
+                m = json.loads((run_dir / "metrics.json").read_text())
+                e = loop_closure_error(seq_dir, run_dir / "trajectory.tum")
+                L.append(f"| {preset} | {seed} | {LABELS[t]} | {100 * e['end_error_ratio']:.2f} % | "
+                         f"{e['end_error_m']:.3f} | {e['path_m']:.1f} | {e['est_end_to_start_m']:.3f} "
+                         f"({e['gt_end_to_start_m']:.3f}) | {m['ate_rmse']:.3f} | {e['t_init_s']:.1f} |")
+    L.append("")
 
 
 def load_run(run_dir):
@@ -201,6 +315,8 @@ def report(args):
     for t in args.trackers:
         L.append(f"- {LABELS[t]}: {fmt(mean(times[t]), '.0f')} ms/frame over {len(times[t])} runs")
     L.append("")
+    if args.umavi:
+        umavi_report(args, L)
     L.append("## Figures (seed 1)\n")
     for seq in args.sequences:
         for preset in args.presets:
@@ -226,24 +342,41 @@ def main():
     ap.add_argument("--report", default=str(ROOT / "docs" / "results.md"))
     ap.add_argument("--figures", default=str(ROOT / "docs" / "results"))
     ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--jobs", type=int, default=1, help="sequences run at the same time (each single-threaded)")
+    ap.add_argument("--umavi", default="dark,lighting,textureless", help="UMA-VI presets ('' for none)")
+    ap.add_argument("--umavi-duration", default="30")
+    ap.add_argument("--umavi-seeds", default="1")
     args = ap.parse_args()
     args.seeds = [int(s) for s in args.seeds.split(",")]
     args.sequences = args.sequences.split(",")
     args.presets = args.presets.split(",")
     args.trackers = args.trackers.split(",")
+    args.umavi = [p for p in args.umavi.split(",") if p]
+    args.umavi_seeds = [int(s) for s in args.umavi_seeds.split(",")]
+    for p in args.umavi:
+        if p not in UMAVI_SCENARIOS:
+            raise SystemExit(f"--umavi: unknown preset '{p}' (expected {', '.join(UMAVI_SCENARIOS)})")
     for t in args.trackers:
         if t not in TRACKERS:
             raise SystemExit(f"--trackers: unknown tracker '{t}' (expected {', '.join(TRACKERS)})")
     Path(args.runs).mkdir(parents=True, exist_ok=True)
     if not args.report_only:
-        for seed in args.seeds:
-            for seq in args.sequences:
-                for preset in args.presets:
-                    seq_dir = generate(args, seed, seq, preset)
-                    for t in args.trackers:
-                        t0 = time.time()
-                        run_tracker(args, seq_dir, Path(args.runs) / f"s{seed}" / f"{seq}_{preset}" / t, t)
-                        print(f"experiment: seed {seed} {seq} {preset} {t}: {time.time() - t0:.0f} s", flush=True)
+        def unit(seed, seq, preset):
+            seq_dir = generate(args, seed, seq, preset)
+            for t in args.trackers:
+                t0 = time.time()
+                run_tracker(args, seq_dir, Path(args.runs) / f"s{seed}" / f"{seq}_{preset}" / t, t)
+                print(f"experiment: seed {seed} {seq} {preset} {t}: {time.time() - t0:.0f} s", flush=True)
+        # --jobs sequences at a time, each run single-threaded (OMP_NUM_THREADS=1 is set for the children
+        # when --jobs > 1: oversubscribed OpenMP threads spin and run several times slower).
+        if args.jobs > 1:
+            os.environ["OMP_NUM_THREADS"] = "1"
+        work = [(s, q, p) for s in args.seeds for q in args.sequences for p in args.presets]
+        with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            for f in [pool.submit(unit, *w) for w in work]:
+                f.result()
+            for f in [pool.submit(run_umavi, args, s, p) for s in args.umavi_seeds for p in args.umavi]:
+                f.result()
     report(args)
 
 

@@ -44,7 +44,8 @@ const char* kUsage =
     "  --min-dist D             minimum feature distance, pixels (default 30)\n"
     "  --equalize on|off        CLAHE before tracking (default: on with klt, off with raft)\n"
     "  --fb on|off              KLT forward-backward check (default off)\n"
-    "  --refine on|off          sub-pixel photometric refinement of the flow's points (RefinedFlow; default off)\n"
+    "  --refine on|off|drop     sub-pixel photometric refinement of the flow's points (RefinedFlow; default off);\n"
+    "                           drop: points whose refinement fails (not flat, in the image) are lost\n"
     "  --frames N               stop after N frames (default: all)\n"
     "  --no-images              do not write the tracking images\n"
     "  --threads N              OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
@@ -56,7 +57,7 @@ struct Args {
   int iters = 6, max_cnt = 150, frames = -1, threads = 0;
   double min_dist = 30;
   int equalize = -1;  // -1: by backend
-  bool fb = false, images = true, refine = false;
+  bool fb = false, images = true, refine = false, refine_drop = false;
 };
 
 const roft::examples::Cli cli("roft_track", kUsage);
@@ -99,7 +100,9 @@ Args parse(int argc, char** argv) {
     } else if (s == "--fb") {
       a.fb = cli.onoff(s, value());
     } else if (s == "--refine") {
-      a.refine = cli.onoff(s, value());
+      const std::string v = value();
+      a.refine_drop = v == "drop";
+      a.refine = a.refine_drop || cli.onoff(s, v);
     } else if (s == "--frames") {
       a.frames = cli.number<int>(s, value(), 1, 1 << 30, "an integer >= 1");
     } else if (s == "--no-images") {
@@ -138,6 +141,7 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
   std::map<int, int> track_len;  // id -> frames seen
   roft::frontend::FeatureFrame prev;
   roft::frontend::TrackerStats lost{};  // summed over the frames
+  roft::flow::RefineStats refine{};     // with --refine: the refinement's outcomes, summed
   for (int k = 0; k < n; ++k) {
     const auto& e = stream.images[static_cast<std::size_t>(k)];
     const cv::Mat img = cv::imread(e.path, cv::IMREAD_GRAYSCALE);
@@ -154,6 +158,13 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
     lost.too_close += st.too_close;
     lost.outside_mask += st.outside_mask;
     lost.detected += st.detected;
+    if constexpr (requires { tracker.flow().last_stats(); }) {
+      const roft::flow::RefineStats& rs = tracker.flow().last_stats();
+      refine.mean_correction_px += rs.mean_correction_px * rs.refined;
+      refine.refined += rs.refined, refine.not_tracked += rs.not_tracked, refine.outside += rs.outside;
+      refine.flat += rs.flat, refine.diverged += rs.diverged, refine.moved_too_far += rs.moved_too_far;
+      refine.low_correlation += rs.low_correlation;
+    }
     for (const auto& o : f.features) {
       track_len[o.id] = o.track_count;
       std::snprintf(line, sizeof line, "%lld,%d,%.4f,%.4f,%.8f,%.8f,%.8f,%.8f,%d\n", static_cast<long long>(e.t_ns), o.id,
@@ -179,6 +190,11 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
               "a longer track, %d outside the mask; %d detected\n",
               lost.lost_by_flow, lost.left_image, lost.not_undistorted, lost.rejected, lost.too_close, lost.outside_mask,
               lost.detected);
+  if constexpr (requires { tracker.flow().last_stats(); })
+    std::printf("  refinement: %d refined (mean correction %.3f px), kept the flow's estimate for %d outside, %d flat, %d "
+                "diverged, %d moved too far, %d low correlation\n",
+                refine.refined, refine.refined ? refine.mean_correction_px / refine.refined : 0.0, refine.outside, refine.flat,
+                refine.diverged, refine.moved_too_far, refine.low_correlation);
 }
 
 template <class Camera, class Flow>
@@ -203,8 +219,11 @@ void with_rejector_on(Flow flow, const Camera& cam, const roft::io::CameraStream
 /// With --refine on, the flow is wrapped in RefinedFlow (photometric sub-pixel refinement).
 template <class Camera, class Flow>
 void with_rejector(Flow flow, const Camera& cam, const roft::io::CameraStream& stream, const Args& a, const std::string& label) {
+  roft::flow::RefineParams rp;
+  rp.drop_untrusted = a.refine_drop;
   if (a.refine)
-    with_rejector_on(roft::flow::RefinedFlow<Flow>(std::move(flow)), cam, stream, a, label + ", refined");
+    with_rejector_on(roft::flow::RefinedFlow<Flow>(std::move(flow), rp), cam, stream, a,
+                     label + (a.refine_drop ? ", refined (drop)" : ", refined"));
   else
     with_rejector_on(std::move(flow), cam, stream, a, label);
 }

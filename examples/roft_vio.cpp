@@ -2,14 +2,14 @@
 // sliding-window estimator, over an EuRoC/ASL folder, with the evaluation when ground truth exists.
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
-//            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off] [--features]
+//            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop] [--features]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
 // 0.5, 6 iterations, KD-tree rejector), out = roft_vio_out. The KLT tracker is VINS-Mono's front end
 // (CLAHE as the config's `equalize`, 21x21 pyramidal KLT, fundamental-matrix RANSAC at F_threshold).
 // --publish-hz: frames per second handed to the estimator (default: the config's `freq`; 0: all).
-// --refine on: RAFT's points refined on the full-resolution images (flow::RefinedFlow, roft's
+// --refine on|drop: RAFT's points refined on the full-resolution images (flow::RefinedFlow, roft's
 // addition to the paper's tracker; default off). --features: also write every frame's feature message.
 //
 // The stream is replayed as a robot would see it: IMU samples and images merged by timestamp (the
@@ -57,7 +57,7 @@ namespace {
 
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
-    "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off] [--features]\n"
+    "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop] [--features]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
     "  --config FILE     VINS-Mono / VINS-Fusion YAML (default " ROFT_DEFAULT_CONFIG ")\n"
@@ -66,7 +66,8 @@ const char* kUsage =
     "  --frames N        only the first N images\n"
     "  --publish-hz HZ   frames per second given to the estimator (default: the config's freq; 0: all)\n"
     "  --scale S, --iters N, --weights FILE   RAFT: input scale (0.5), GRU iterations (6), checkpoint\n"
-    "  --refine on|off   RAFT: refine each point on the full-resolution images (default off)\n"
+    "  --refine on|off|drop  RAFT: refine each point on the full-resolution images (default off);\n"
+    "                    drop: a point whose refinement fails (in the image, textured) is lost\n"
     "  --features        also write DIR/features.csv (every frame's feature message)\n";
 
 struct Options {
@@ -76,7 +77,7 @@ struct Options {
   double publish_hz = -1;  // < 0: the config's freq
   float scale = 0.5f;
   int iters = 6;
-  bool refine = false, features = false;
+  bool refine = false, refine_drop = false, features = false;
 };
 
 /// The tracker, with each frame's feature message optionally appended to a CSV (roft_track's format).
@@ -219,7 +220,11 @@ int main(int argc, char** argv) {
     else if (s == "--scale") o.scale = cli.number<float>(s, value(), 0.05f, 4.0f, "a scale in [0.05, 4]");
     else if (s == "--iters") o.iters = cli.integer(s, value(), 1);
     else if (s == "--weights") o.weights = value();
-    else if (s == "--refine") o.refine = cli.onoff(s, value());
+    else if (s == "--refine") {
+      const std::string v = value();
+      o.refine_drop = v == "drop";
+      o.refine = o.refine_drop || cli.onoff(s, v);
+    }
     else if (s == "--features") o.features = true;
     else cli.usage_error("unknown argument " + s);
   }
@@ -233,7 +238,7 @@ int main(int argc, char** argv) {
     const Camera cam = cfg.camera<Camera>();
     std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s%s\n", ds.root.c_str(),
                 ds.cameras[0].images.size(), ds.imu.size(), ds.groundtruth.empty() ? "" : ", ground truth",
-                o.config.c_str(), o.tracker.c_str(), o.tracker == "raft" && o.refine ? " (refined)" : "");
+                o.config.c_str(), o.tracker.c_str(), o.tracker == "raft" && o.refine ? (o.refine_drop ? " (refined, drop)" : " (refined)") : "");
     frontend::TrackerParams tp;
     tp.max_cnt = cfg.max_cnt;
     tp.min_dist = cfg.min_dist;
@@ -251,9 +256,11 @@ int main(int argc, char** argv) {
       vo.scale = o.scale;
       vo.iters = o.iters;
       using Raft = flow::RaftFlow<raft::RaftSmall>;
+      flow::RefineParams rp;
+      rp.drop_untrusted = o.refine_drop;
       if (o.refine) {
         frontend::FeatureTracker<flow::RefinedFlow<Raft>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
-            flow::RefinedFlow<Raft>(Raft(o.weights, vo)), {}, {}, cam, tp);
+            flow::RefinedFlow<Raft>(Raft(o.weights, vo), rp), {}, {}, cam, tp);
         r = run(t, ds, cfg, o);
       } else {
         frontend::FeatureTracker<Raft, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
@@ -295,7 +302,7 @@ int main(int argc, char** argv) {
       sim3.mode = eval::AlignMode::sim3;
       const double sim3_scale = eval::align(ev.ref, ev.est, sim3).transform.s;
       nlohmann::json j = {{"tracker", o.tracker},
-                          {"refine", o.refine},
+                          {"refine", o.refine ? (o.refine_drop ? "drop" : "on") : "off"},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},
                           {"ate_rmse", ev.ate.stats.rmse},

@@ -215,3 +215,7 @@ if(TARGET roft_vio)
            COMMAND sh -c "rm -rf '${_vout}_unsorted' && mkdir -p '${_vout}_unsorted/mav0/cam0' && ln -s '${_mh01}/mav0/imu0' '${_vout}_unsorted/mav0/imu0' && ln -s '${_mh01}/mav0/cam0/data' '${_vout}_unsorted/mav0/cam0/data' && cp '${_mh01}/mav0/cam0/sensor.yaml' '${_vout}_unsorted/mav0/cam0/' && (sed -n 1p '${_mh01}/mav0/cam0/data.csv'; sed -n 3p '${_mh01}/mav0/cam0/data.csv'; sed -n 2p '${_mh01}/mav0/cam0/data.csv'; sed -n 4,20p '${_mh01}/mav0/cam0/data.csv') > '${_vout}_unsorted/mav0/cam0/data.csv' && $<TARGET_FILE:roft_vio> --dataset '${_vout}_unsorted' --out '${_vout}_unsorted/out'; echo rc=$?")
   set_tests_properties(examples.roft_vio.unsorted PROPERTIES PASS_REGULAR_EXPRESSION "cam0/data.csv:3: .*rc=1")
 endif()
+# DIAGNOSTIC (issue 4's scale drift, docs/estimator.md): not a test and not built by default
+# (cmake --build ... --target diag_scale), run by hand (see the file's header).
+roft_test(diag_scale estimator/diag_scale.cpp)
+set_target_properties(diag_scale PROPERTIES EXCLUDE_FROM_ALL ON)

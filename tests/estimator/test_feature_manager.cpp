@@ -397,9 +397,11 @@ TEST_SUITE("estimator") {
     const World w = make_world(11, 60, rng);
     FeatureManager<10> fm;
     // 40 features seen in every frame 0..10, 10 seen only in frames 0-1 (removed with frame 0: one
-    // observation left), 10 born in frame 2.
+    // observation left), 10 born in frame 2. About 1 px of noise (1/460 on the normalized plane): the
+    // point must be kept even though the new anchor's raw observation is off its ray (VINS-Mono's
+    // removeBackShiftDepth would move it onto that ray, by ~1e-3 of its distance).
     for (int k = 0; k <= 10; ++k) {
-      frontend::FeatureFrame all = world_frame(w, k, 0.0, rng), f;
+      frontend::FeatureFrame all = world_frame(w, k, 1.0 / 460, rng), f;
       for (const auto& o : all.features) {
         const bool keep = o.id < 40 || (o.id < 50 && k <= 1) || (o.id >= 50 && k >= 2);
         if (keep) f.features.push_back(o);
@@ -413,7 +415,11 @@ TEST_SUITE("estimator") {
       before[static_cast<std::size_t>(id)] = w.R_w_c(t.start_frame) * (t.depth * t.observations[0].point) + w.p_w_c(t.start_frame);
     }
     CHECK(fm.track(45).observations.size() == 2);
+    const Eigen::Vector3d raw1 = fm.track(0).at(1).point;
     fm.remove_oldest_shift_depth(w.camera(0), w.camera(1));
+    // The new anchor ray is the estimated point's bearing, not frame 1's noisy observation.
+    CHECK(fm.track(0).observations[0].point.z() == doctest::Approx(1.0));
+    CHECK((fm.track(0).observations[0].point - raw1).norm() > 1e-5);
     CHECK(fm.size() == 50);  // 40 + 10 born in frame 2; the 10 two-frame tracks left with one observation
     double worst = 0;
     for (const auto& [id, t] : fm.tracks()) {

@@ -251,10 +251,10 @@ Mh05 make_mh05_sim(double duration, unsigned seed) {
 }  // namespace
 
 // Issue 4's targets here are ATE (SE3) < 0.1 m and an initialization within 5 % of scale and 1 deg of
-// gravity. Measured over seeds 21-26 (docs/estimator.md): ATE 0.054-0.150 m (mean 0.115), gravity
-// 0.75-0.85 deg, scale 0.8-5.3 %, no resets; the remaining error is a scale drift of -0.7 to -2.5 %
-// that 1 px pixel noise causes even with a perfect IMU (0.5 px: -0.9 %). The bounds below guard that
-// measured behaviour on two seeds; they are looser than the target, which is not met yet.
+// gravity. Measured over seeds 21-26 (docs/estimator.md): ATE 0.031-0.081 m (mean 0.055), gravity
+// 0.75-0.85 deg, scale 0.8-5.3 %, no resets. (Before the features' re-anchoring kept their estimated
+// points, FeatureManager::remove_oldest_shift_depth, 1 px noise expanded the trajectory by 1-2 % and
+// the ATE was 0.05-0.15 m.) The ATE bound is the target; seeds 21/22 measured 0.047/0.045 m.
 TEST_CASE("sliding window: 60 s of EuRoC MH_05's motion, 1 px features, EuRoC IMU noise") {
   for (const unsigned seed : {21u, 22u}) {
     CAPTURE(seed);
@@ -268,7 +268,7 @@ TEST_CASE("sliding window: 60 s of EuRoC MH_05's motion, 1 px features, EuRoC IM
     CHECK(mt.init_gravity_deg < 1.0);
     CHECK(mt.init_scale_err < 0.08);
     CHECK(mt.gravity_max_deg < 1.0);
-    CHECK(mt.ate < 0.2);
+    CHECK(mt.ate < 0.1);
     CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
   }
 }

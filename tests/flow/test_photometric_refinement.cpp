@@ -116,3 +116,26 @@ TEST_SUITE("frontend") {
     }
   }
 }
+
+TEST_SUITE("frontend") {
+  TEST_CASE("RefinedFlow with drop_untrusted reports points whose refinement fails as lost, keeps flat ones") {
+    FixedFlow base;
+    base.d = {2.25f, 0.8f};  // 1 px off the true (1.25, 0.8)
+    RefineParams rp;
+    rp.max_correction_px = 0.5;  // the refinement finds the truth, 1 px away: too far
+    rp.drop_untrusted = true;
+    RefinedFlow<FixedFlow> flow(base, rp);
+    cv::Mat a = render(0, 0), b = render(1.25, 0.8);
+    a(cv::Rect(100, 0, 60, 120)).setTo(cv::Scalar(77));  // a flat region on the right
+    b(cv::Rect(100, 0, 60, 120)).setTo(cv::Scalar(77));
+    flow.reset(a);
+    std::vector<Eigen::Vector2f> q{{40, 40}, {130, 60}}, out(2);
+    std::vector<std::uint8_t> ok(2);
+    flow.track(b, q, out, ok);
+    CHECK(ok[0] == 0);  // moved too far: lost
+    CHECK(flow.last_stats().moved_too_far + flow.last_stats().diverged == 1);
+    CHECK(ok[1] == 1);  // flat: the base's estimate, kept
+    CHECK(flow.last_stats().flat == 1);
+    CHECK(out[1] == Eigen::Vector2f(2.25f, 0.8f));
+  }
+}

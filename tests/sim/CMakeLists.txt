@@ -54,3 +54,12 @@ if(TARGET roft_simulate AND TARGET roft_track)
                          FIXTURES_REQUIRED track_vs_truth_seq)
   endif()
 endif()
+
+# The UMA-VI scenario files of the experiment (bench/experiment.py --umavi) render.
+if(TARGET roft_simulate)
+  foreach(_uv umavi_dark umavi_textureless umavi_sunover)
+    add_test(NAME examples.roft_simulate.${_uv}
+             COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/${_uv}' && $<TARGET_FILE:roft_simulate> --scenario '${PROJECT_SOURCE_DIR}/examples/scenarios/${_uv}.json' --random 1 --closed-loop --duration 0.2 --out '${CMAKE_CURRENT_BINARY_DIR}/${_uv}' && grep -q 'resolution: \\[752, 480\\]' '${CMAKE_CURRENT_BINARY_DIR}/${_uv}/mav0/cam0/sensor.yaml'")
+    set_tests_properties(examples.roft_simulate.${_uv} PROPERTIES PASS_REGULAR_EXPRESSION "4 frames, 41 IMU samples")
+  endforeach()
+endif()

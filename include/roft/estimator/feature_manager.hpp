@@ -18,7 +18,9 @@
 //      compensates with the identity). No such feature: keyframe. Otherwise keyframe iff
 //      mean >= keyframe_parallax / focal_length (10 px / 460 px).
 // The answer says whether the second-newest frame is kept: true → the estimator marginalizes the oldest
-// frame (remove_oldest_shift_depth), false → it drops the second-newest (remove_second_newest).
+// frame (remove_oldest_shift_depth: features anchored there move to the next frame with their estimated
+// 3-D point unchanged, the new anchor ray being the estimate's bearing rather than that frame's raw
+// observation; VINS-Mono keeps only the depth), false → it drops the second-newest (remove_second_newest).
 //
 // Triangulation (triangulate): every "solvable" feature (VINS-Mono's rule: >= 2 observations and
 // start_frame < WindowSize - 2) without a depth yet is triangulated by the linear (DLT) method from all
@@ -40,6 +42,7 @@
 #include <cstddef>
 #include <limits>
 #include <map>
+#include <optional>
 #include <span>
 #include <string>
 #include <unordered_set>
@@ -53,7 +56,9 @@ namespace roft::estimator {
 
 /// One observation of a feature in one frame of the window.
 struct FeaturePerFrame {
-  Eigen::Vector3d point = Eigen::Vector3d::UnitZ();    ///< undistorted normalized point (x, y, 1)
+  /// undistorted normalized point (x, y, 1); in a track's anchor after remove_oldest_shift_depth, the
+  /// estimated point's bearing instead
+  Eigen::Vector3d point = Eigen::Vector3d::UnitZ();
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();        ///< pixel in the raw image
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  ///< on the normalized plane, 1/s
   double td = 0;  ///< the camera-IMU time offset estimate when the frame was added, s
@@ -371,10 +376,26 @@ class FeatureManager {
 
   /// The oldest frame leaves the window (marginalized), and every frame index moves down by one. A
   /// feature anchored in it loses that observation and, with fewer than 2 left, is removed; otherwise
-  /// its depth moves to the new anchor (the next frame): X = old_cam.R (depth · p_old) + old_cam.p,
-  /// new depth = z of new_cam⁻¹ X, or init_depth when that is not positive (VINS-Mono's
-  /// removeBackShiftDepth). `old_cam`, `new_cam`: T_w_c of frames 0 and 1 before the removal.
-  void remove_oldest_shift_depth(const CameraPose& old_cam, const CameraPose& new_cam) {
+  /// its estimated point X = old_cam.R (depth · p_old) + old_cam.p moves to the new anchor (the next
+  /// frame) unchanged: new depth = z of X_new = new_cam⁻¹ X, and the new anchor's ray (its `point`)
+  /// becomes X_new / z, the estimate's bearing, instead of that frame's raw observation. A depth that
+  /// is not positive there falls back to init_depth (the raw ray kept). `old_cam`, `new_cam`: T_w_c of
+  /// frames 0 and 1 before the removal. `td` (s), when given: the current camera-IMU offset; the rays
+  /// are then taken at the state times as ProjectionTdFactor takes them (point - (td - obs.td) velocity).
+  ///
+  /// VINS-Mono's removeBackShiftDepth keeps only the depth and puts the point on the new anchor's raw,
+  /// noisy ray, which the anchor-based reprojection factor then treats as exact: every marginalized
+  /// keyframe replaces each surviving feature's estimated bearing by a fresh measurement, whose noise is
+  /// no longer averaged with the other observations (the frame-1 observation has already entered the
+  /// prior through the marginalized factor 0 → 1). On issue 4's 60 s MH_05 run with 1 px noise that
+  /// biased the scale up by 1-2 % (ATE 0.05-0.15 m); keeping the estimated point: scale within 0.6 %,
+  /// ATE 0.03-0.08 m (docs/estimator.md).
+  void remove_oldest_shift_depth(const CameraPose& old_cam, const CameraPose& new_cam,
+                                 std::optional<double> td = std::nullopt) {
+    const auto at_state_time = [&](const FeaturePerFrame& o) {
+      return td ? Eigen::Vector3d(o.point - (*td - o.td) * Eigen::Vector3d(o.velocity.x(), o.velocity.y(), 0.0))
+                : o.point;
+    };
     for (auto it = features_.begin(); it != features_.end();) {
       FeatureTrack& t = it->second;
       if (t.start_frame != 0) {
@@ -382,7 +403,7 @@ class FeatureManager {
         ++it;
         continue;
       }
-      const Eigen::Vector3d p_old = t.observations.front().point;
+      const Eigen::Vector3d p_old = at_state_time(t.observations.front());
       t.observations.erase(t.observations.begin());
       if (t.observations.size() < 2) {
         it = features_.erase(it);
@@ -390,9 +411,13 @@ class FeatureManager {
       }
       if (t.has_depth()) {
         const Eigen::Vector3d X = old_cam.R * (t.depth * p_old) + old_cam.p;
-        const double z = (new_cam.R.transpose() * (X - new_cam.p)).z();
+        const Eigen::Vector3d X_new = new_cam.R.transpose() * (X - new_cam.p);
+        const double z = X_new.z();
         if (z > 0) {
           t.depth = z;
+          FeaturePerFrame& anchor = t.observations.front();
+          anchor.point = X_new / z;
+          if (td) anchor.point += (*td - anchor.td) * Eigen::Vector3d(anchor.velocity.x(), anchor.velocity.y(), 0.0);
         } else {
           t.depth = options_.init_depth;
           t.status = DepthStatus::DefaultDepth;

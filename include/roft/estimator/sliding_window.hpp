@@ -633,7 +633,7 @@ class SlidingWindow {
   void slide() {
     if (marginalize_old_) {
       if (initialized_) {
-        features_.remove_oldest_shift_depth(camera(0), camera(1));
+        features_.remove_oldest_shift_depth(camera(0), camera(1), td_[0]);
       } else {
         features_.remove_oldest();
       }

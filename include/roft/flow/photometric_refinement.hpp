@@ -48,6 +48,9 @@ struct RefineParams {
   double min_gain = 0.25, max_gain = 4.0;  ///< plausible brightness gain α between the frames
   double min_eigenvalue = 4.0;      ///< smallest structure-tensor eigenvalue per pixel (DN^2 / px^2)
   double min_ncc = 0.8;             ///< zero-mean NCC of the aligned patches
+  /// Report a point whose refinement diverged, moved too far or correlates poorly as lost (ok = 0)
+  /// instead of keeping Base's estimate; flat and out-of-image points keep Base's estimate either way.
+  bool drop_untrusted = false;
 };
 
 /// Why a point's refinement was or was not used (counted per frame in RefineStats).
@@ -248,6 +251,9 @@ class RefinedFlow {
       const RefineResult r =
           refine_point(prev_, cur, queries[i].cast<double>(), flow[i].cast<double>(), params_);
       stats_.count(r.outcome);
+      if (params_.drop_untrusted && (r.outcome == RefineOutcome::diverged || r.outcome == RefineOutcome::moved_too_far ||
+                                     r.outcome == RefineOutcome::low_correlation))
+        ok[i] = 0;
       if (r.outcome == RefineOutcome::refined) {
         moved += (r.d - flow[i].cast<double>()).norm();
         flow[i] = r.d.cast<float>();
