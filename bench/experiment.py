@@ -208,20 +208,24 @@ def fmt(v, spec):
     return "—" if v is None else format(v, spec)
 
 
-def figures(args, seed, seq, preset, runs_root):
-    out = Path(args.figures) / f"{seq}_{preset}"
+def figures(args, seed, seq, preset, runs_root, umavi=False):
+    name = f"umavi_{preset}" if umavi else f"{seq}_{preset}"
+    out = Path(args.figures) / name
     if (out / "rpe_box.png").exists():
         return out
+    run_dir = runs_root / f"umavi_s{seed}" / preset if umavi else runs_root / f"s{seed}" / f"{seq}_{preset}"
+    seq_dir = Path(args.data) / (f"umavi_s{seed}/{preset}" if umavi else f"s{seed}/{seq}_{preset}")
     ests = []
     for t in args.trackers:
-        tum = runs_root / f"s{seed}" / f"{seq}_{preset}" / t / "trajectory.tum"
+        tum = run_dir / t / "trajectory.tum"
         if tum.exists() and (tum.parent / "metrics.json").exists():
             ests += ["--est", f"{LABELS[t]}={tum}"]
     if not ests:
         return None
-    gt = Path(args.data) / f"s{seed}" / f"{seq}_{preset}" / "mav0" / "state_groundtruth_estimate0" / "data.csv"
-    sh([Path(args.build) / "examples" / "roft_compare", gt, *ests, "--out", out, "--title", f"{seq[:5]} {preset}"],
-       Path(args.runs) / f"compare_{seq}_{preset}.log")
+    gt = seq_dir / "mav0" / "state_groundtruth_estimate0" / "data.csv"
+    title = f"UMA-VI profile {preset}" if umavi else f"{seq[:5]} {preset}"
+    sh([Path(args.build) / "examples" / "roft_compare", gt, *ests, "--out", out, "--title", title],
+       Path(args.runs) / f"compare_{name}.log")
     for f in ["ate_over_time.png", "rpe_over_time.png"]:  # keep the committed figures few
         (out / f).unlink(missing_ok=True)
     return out
@@ -266,6 +270,9 @@ def report(args):
              "`flow::RefinedFlow` (sub-pixel photometric refinement with gain/offset, roft's addition); **KLT** = "
              "VINS-Mono's front end (CLAHE, 21x21 pyramidal LK, fundamental-matrix RANSAC). Means over seeds; "
              "a failure is a run whose estimator never initialized.\n")
+    findings = Path(args.report).with_name("results_findings.md")
+    if findings.exists():  # the hand-written reading of the numbers below, kept beside the report
+        L.append(findings.read_text().rstrip() + "\n")
     L.append("## Table 1: mean RPE [m] / ATE RMSE [m] (Sim3 scale), resets\n")
     head = "| sequence | preset | " + " | ".join(LABELS[t] for t in args.trackers) + " | ATE KLT / RAFT |"
     L.append(head)
@@ -317,6 +324,8 @@ def report(args):
     L.append("")
     if args.umavi:
         umavi_report(args, L)
+    L.append("Tracking images coloured by track length (the paper's Fig. 10-11; blue new, red 20 frames or more): "
+             "`roft_track SEQ --flow raft|klt [--refine on]` writes one per frame in `OUT/tracks/`.\n")
     L.append("## Figures (seed 1)\n")
     for seq in args.sequences:
         for preset in args.presets:
@@ -324,6 +333,12 @@ def report(args):
             if d is not None:
                 rel = os.path.relpath(d, Path(args.report).parent)
                 L.append(f"- {seq[:5]} {preset}: [trajectories]({rel}/trajectory_xy.png), [RPE box plot]({rel}/rpe_box.png)")
+    for preset in args.umavi:
+        d = figures(args, args.umavi_seeds[0], None, preset, runs_root, umavi=True)
+        if d is not None:
+            rel = os.path.relpath(d, Path(args.report).parent)
+            L.append(f"- UMA-VI profile {preset} (closed loop): [trajectories]({rel}/trajectory_xy.png), "
+                     f"[RPE box plot]({rel}/rpe_box.png)")
     L.append("")
     Path(args.report).write_text("\n".join(L) + "\n")
     print(f"experiment: wrote {args.report}")
@@ -360,6 +375,10 @@ def main():
         if t not in TRACKERS:
             raise SystemExit(f"--trackers: unknown tracker '{t}' (expected {', '.join(TRACKERS)})")
     Path(args.runs).mkdir(parents=True, exist_ok=True)
+    # --jobs sequences at a time, each run single-threaded (OMP_NUM_THREADS=1 is set for the children
+    # when --jobs > 1: oversubscribed OpenMP threads spin and run several times slower).
+    if args.jobs > 1:
+        os.environ["OMP_NUM_THREADS"] = "1"
     if not args.report_only:
         def unit(seed, seq, preset):
             seq_dir = generate(args, seed, seq, preset)
@@ -367,10 +386,6 @@ def main():
                 t0 = time.time()
                 run_tracker(args, seq_dir, Path(args.runs) / f"s{seed}" / f"{seq}_{preset}" / t, t)
                 print(f"experiment: seed {seed} {seq} {preset} {t}: {time.time() - t0:.0f} s", flush=True)
-        # --jobs sequences at a time, each run single-threaded (OMP_NUM_THREADS=1 is set for the children
-        # when --jobs > 1: oversubscribed OpenMP threads spin and run several times slower).
-        if args.jobs > 1:
-            os.environ["OMP_NUM_THREADS"] = "1"
         work = [(s, q, p) for s in args.seeds for q in args.sequences for p in args.presets]
         with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
             for f in [pool.submit(unit, *w) for w in work]:
