@@ -2,11 +2,11 @@
 //
 //   build/bench/bench_frontend [--benchmark_filter=...]
 //
-// Two consecutive real EuRoC V1_01 frames (tests/data/euroc/V1_01_mini), 150 GFTT corners (VINS-Mono's
-// settings). BM_KltTrack150: OpenCV's pyramidal KLT (VINS-Mono's 21x21, 3 levels) on the pair.
+// Two consecutive real EuRoC V1_01 frames (tests/data/euroc/V1_01_mini), up to 150 GFTT corners 30 px apart
+// (VINS-Mono's settings; 88 on this frame). BM_KltTrack150: OpenCV's pyramidal KLT (VINS-Mono's 21x21, 3 levels) on the pair.
 // BM_RefinedFlowOverhead150: what flow::RefinedFlow adds per frame around any base flow — the next
 // frame's intensity/gradient images plus the refinement of 150 points from KLT's estimates offset by
-// 0.7 px (a base that errs as RAFT-small at scale 0.5 does). BM_RefineImage: the image preparation
+// 0.7 px, (0.5, -0.5) (a base that errs as RAFT-small at scale 0.5 does). BM_RefineImage: the image preparation
 // alone. Single-threaded (the refinement has no parallel loop).
 #include <benchmark/benchmark.h>
 
