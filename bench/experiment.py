@@ -34,6 +34,8 @@ import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # bench/track_vs_truth.py
+
 ROOT = Path(__file__).resolve().parent.parent
 TRACKERS = {
     "raft": ["--tracker", "raft"],
@@ -80,16 +82,27 @@ def generate(args, seed, seq, preset):
     return out
 
 
-def run_tracker(args, seq_dir, run_dir, tracker):
-    if (run_dir / "metrics.json").exists() or (run_dir / "failed.txt").exists():
-        return
+def run_vio(args, seq_dir, run_dir, tracker, config, extra=()):
+    """roft_vio on seq_dir into run_dir (skipped when done); False (and failed.txt) when it failed."""
+    if (run_dir / "metrics.json").exists():
+        return True
+    if (run_dir / "failed.txt").exists():
+        return False
     run_dir.mkdir(parents=True, exist_ok=True)
     cmd = [Path(args.build) / "examples" / "roft_vio", "--dataset", seq_dir, "--config",
-           ROOT / "examples" / "config" / "euroc_mono_imu.yaml", "--out", run_dir, "--features"] + TRACKERS[tracker]
+           ROOT / "examples" / "config" / config, "--out", run_dir, *extra] + TRACKERS[tracker]
     t = time.time()
     rc = sh(cmd, run_dir / "roft_vio.log")
     if rc != 0 or not (run_dir / "metrics.json").exists():
         (run_dir / "failed.txt").write_text(f"roft_vio exit status {rc} after {time.time() - t:.0f} s; see roft_vio.log\n")
+        return False
+    return True
+
+
+def run_tracker(args, seq_dir, run_dir, tracker):
+    if (run_dir / "metrics.json").exists() or (run_dir / "failed.txt").exists():
+        return
+    if not run_vio(args, seq_dir, run_dir, tracker, "euroc_mono_imu.yaml", ["--features"]):
         return
     rc = sh(["/usr/bin/python3", ROOT / "bench" / "track_vs_truth.py", seq_dir, run_dir / "features.csv", "--json",
              run_dir / "track.json"], run_dir / "track_vs_truth.log")
@@ -124,34 +137,19 @@ def read_tum(path):
     return rows
 
 
-def read_gt_positions(csv):
-    t, p, q = [], [], []
-    for line in open(csv):
-        if line.startswith("#") or not line.strip():
-            continue
-        c = line.split(",")
-        t.append(int(c[0]) * 1e-9)
-        p.append([float(v) for v in c[1:4]])
-        q.append([float(v) for v in c[4:8]])  # w x y z
-    return t, p, q
-
-
 def loop_closure_error(seq_dir, tum_path):
     """End-point error after origin alignment / path length, and the estimate's end-to-start distance."""
     import numpy as np
+    from track_vs_truth import load_groundtruth, quat_to_R  # the same ground-truth reading as the track scores
     est = np.array(read_tum(tum_path))
-    t, p, q = read_gt_positions(Path(seq_dir) / "mav0" / "state_groundtruth_estimate0" / "data.csv")
-    t, p, q = np.array(t), np.array(p), np.array(q)
-
-    def R_of(w, x, y, z):
-        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    gt = load_groundtruth(Path(seq_dir) / "mav0")  # t_ns -> T_w_b
+    t_ns = sorted(gt)
+    t = np.array(t_ns) * 1e-9
+    p = np.array([gt[k][:3, 3] for k in t_ns])
     i0 = int(np.argmin(abs(t - est[0, 0])))
     i1 = int(np.argmin(abs(t - est[-1, 0])))
-    R_gt0 = R_of(*q[i0])
-    R_est0 = R_of(est[0, 7], est[0, 4], est[0, 5], est[0, 6])
-    R = R_gt0 @ R_est0.T  # origin alignment: the estimate's first pose onto the ground truth's
+    R_est0 = quat_to_R(est[0, 7], est[0, 4], est[0, 5], est[0, 6])
+    R = gt[t_ns[i0]][:3, :3] @ R_est0.T  # origin alignment: the estimate's first pose onto the ground truth's
     p_end = p[i0] + R @ (est[-1, 1:4] - est[0, 1:4])
     path = float(np.sum(np.linalg.norm(np.diff(p[i0:i1 + 1], axis=0), axis=1)))
     return {"end_error_m": float(np.linalg.norm(p_end - p[i1])), "path_m": path,
@@ -163,16 +161,8 @@ def loop_closure_error(seq_dir, tum_path):
 def run_umavi(args, seed, preset):
     seq_dir = generate_umavi(args, seed, preset)
     for t in args.trackers:
-        run_dir = Path(args.runs) / f"umavi_s{seed}" / preset / t
-        if (run_dir / "metrics.json").exists() or (run_dir / "failed.txt").exists():
-            continue
-        run_dir.mkdir(parents=True, exist_ok=True)
         t0 = time.time()
-        rc = sh([Path(args.build) / "examples" / "roft_vio", "--dataset", seq_dir, "--config",
-                 ROOT / "examples" / "config" / "umavi_cam2_mono_imu.yaml", "--out", run_dir] + TRACKERS[t],
-                run_dir / "roft_vio.log")
-        if rc != 0 or not (run_dir / "metrics.json").exists():
-            (run_dir / "failed.txt").write_text(f"roft_vio exit status {rc}; see roft_vio.log\n")
+        run_vio(args, seq_dir, Path(args.runs) / f"umavi_s{seed}" / preset / t, t, "umavi_cam2_mono_imu.yaml")
         print(f"experiment: UMA-VI seed {seed} {preset} {t}: {time.time() - t0:.0f} s", flush=True)
 
 
