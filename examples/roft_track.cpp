@@ -20,6 +20,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/cli.hpp"
+#include "common/features_csv.hpp"
 #include "common/progress.hpp"
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/frontend.hpp"
@@ -131,8 +132,7 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
   const std::string csv_path = (fs::path(a.out) / "features.csv").string();
   std::ofstream csv(csv_path);
   if (!csv) throw roft::Error(csv_path + ": cannot open for writing");
-  csv << "timestamp_ns,id,u,v,x,y,vx,vy,track_count\n";
-  char line[256];
+  csv << roft::examples::kFeaturesCsvHeader;
   const int n = a.frames > 0 ? std::min<int>(a.frames, static_cast<int>(stream.images.size()))
                              : static_cast<int>(stream.images.size());
   roft::examples::ProgressBar bar(label, n);
@@ -165,12 +165,8 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
       refine.flat += rs.flat, refine.diverged += rs.diverged, refine.moved_too_far += rs.moved_too_far;
       refine.low_correlation += rs.low_correlation;
     }
-    for (const auto& o : f.features) {
-      track_len[o.id] = o.track_count;
-      std::snprintf(line, sizeof line, "%lld,%d,%.4f,%.4f,%.8f,%.8f,%.8f,%.8f,%d\n", static_cast<long long>(e.t_ns), o.id,
-                    o.uv.x(), o.uv.y(), o.xyz1.x(), o.xyz1.y(), o.velocity.x(), o.velocity.y(), o.track_count);
-      csv << line;
-    }
+    for (const auto& o : f.features) track_len[o.id] = o.track_count;
+    roft::examples::write_feature_rows(csv, e.t_ns, f);
     if (a.images) {
       const std::string png = (fs::path(a.out) / "tracks" / (std::to_string(e.t_ns) + ".png")).string();
       if (!cv::imwrite(png, roft::frontend::draw_tracks(img, f, k ? &prev : nullptr)))

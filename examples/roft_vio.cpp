@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/features_csv.hpp"
 #include "common/progress.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/eval/evaluate.hpp"
@@ -87,14 +88,7 @@ struct RecordingTracker {
   std::ofstream* csv = nullptr;
   frontend::FeatureFrame track(std::int64_t t_ns, const cv::Mat& img) {
     frontend::FeatureFrame f = tracker.track(t_ns, img);
-    if (csv) {
-      char line[256];
-      for (const auto& o : f.features) {
-        std::snprintf(line, sizeof line, "%lld,%d,%.4f,%.4f,%.8f,%.8f,%.8f,%.8f,%d\n", static_cast<long long>(t_ns), o.id,
-                      o.uv.x(), o.uv.y(), o.xyz1.x(), o.xyz1.y(), o.velocity.x(), o.velocity.y(), o.track_count);
-        *csv << line;
-      }
-    }
+    if (csv) examples::write_feature_rows(*csv, t_ns, f);
     return f;
   }
 };
@@ -116,7 +110,7 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
     fs::create_directories(o.out);
     csv.open(o.out + "/features.csv");
     require(static_cast<bool>(csv), o.out + "/features.csv: cannot write");
-    csv << "timestamp_ns,id,u,v,x,y,vx,vy,track_count\n";
+    csv << examples::kFeaturesCsvHeader;
   }
   RecordingTracker<Tracker> tracker{raw_tracker, o.features ? &csv : nullptr};
   pipeline::Odometry odo(tracker, est, op);
