@@ -18,7 +18,10 @@
 // Writes, in --out:
 //   trajectory.tum      t x y z qx qy qz qw (t in s; evo_ape tum GT trajectory.tum -a)
 //   trajectory.csv      EuRoC state layout: t [ns], p, q (w x y z), v, b_w, b_a
-//   frames.csv          per image: t [ns], features, published, estimated, track_ms, estimate_ms
+//   frames.csv          per image: t [ns], features, published, estimated, track_ms, estimate_ms,
+//                       solve_features (features with a depth in the solve; -1 when none ran),
+//                       solve_reprojection_px (median reprojection error after it, px at focal 460),
+//                       solve_imu_chi2 (largest IMU-factor r^T r after it)
 //   events.txt          initialization attempts, resets, dropped frames
 //   features.csv        with --features: timestamp_ns,id,u,v,x,y,vx,vy,track_count per feature per frame
 //   with ground truth:  metrics.json (ATE SE3 and RPE delta 1 frame, evo's definitions),
@@ -175,10 +178,11 @@ void write_outputs(const Result& r, const io::EurocDataset& ds, const Options& o
   }
   {
     std::ofstream f(o.out + "/frames.csv");
-    f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms\n";
+    f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms,solve_features,solve_reprojection_px,solve_imu_chi2\n";
     for (const auto& k : r.records)
       f << k.t_ns << ',' << k.features << ',' << k.published << ',' << k.estimated << ',' << k.track_ms << ','
-        << k.estimate_ms << '\n';
+        << k.estimate_ms << ',' << k.solve_features << ',' << k.solve_reprojection_px << ','
+        << k.solve_imu_chi2 << '\n';
   }
   {
     std::ofstream f(o.out + "/events.txt");

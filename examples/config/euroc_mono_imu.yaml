@@ -43,6 +43,9 @@ flow_back: 0
 max_solver_time: 0.04
 max_num_iterations: 8
 keyframe_parallax: 10.0
+# roft's failure bound (not a VINS key): a newest state faster than this resets the estimator.
+# EuRoC's MAV flies at up to 2.3 m/s, the generator's aggressive presets at up to 3.2 m/s.
+max_speed: 6.0
 
 # IMU
 acc_n: 0.08

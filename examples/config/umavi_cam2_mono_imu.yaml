@@ -30,6 +30,9 @@ flow_back: 0
 max_solver_time: 0.04
 max_num_iterations: 8
 keyframe_parallax: 10.0
+# roft's failure bound (not a VINS key): a newest state faster than this resets the estimator.
+# UMA-VI's hand-held sequences are walked (about 1-2 m/s); raise it for the car sequences.
+max_speed: 6.0
 
 # IMU
 acc_n: 0.1

@@ -146,11 +146,44 @@ TEST_CASE("sliding window: noise-free synthetic run") {
   CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
 }
 
+/// The fastest true speed of the simulation's motion, m/s.
+double peak_speed(const Sim& s) {
+  double v = 0;
+  for (const auto& f : s.frames) v = std::max(v, s.motion(1e-9 * static_cast<double>(f.timestamp_ns)).v_w.norm());
+  return v;
+}
+
 TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
   const Sim s = make_analytic_sim({20.0, 1.0, true, 11});
-  SlidingWindow<10> est(params_for(s));
-  const RunResult r = run(est, s, identity_hook);
+  EstimatorParams p = params_for(s);
+  p.max_speed = 2 * peak_speed(s);  // armed, as the committed configs arm it; must not fire on a good run
+  SlidingWindow<10> est(p);
+  // The solve's residual statistics (SolveStats::reprojection_*, imu_chi2_*), averaged over the run.
+  double reproj_median = 0, reproj_p90 = 0, imu_chi2_mean = 0;
+  int solves = 0;
+  const RunResult r = run(est, s, [&](std::size_t, const roft::frontend::FeatureFrame& f) {
+    if (est.initialized() && est.last_solve().features > 0) {
+      reproj_median += est.last_solve().reprojection_median_px;
+      reproj_p90 += est.last_solve().reprojection_p90_px;
+      imu_chi2_mean += est.last_solve().imu_chi2_mean;
+      ++solves;
+    }
+    return f;
+  });
   const Metrics m = evaluate(est, s, r, "noisy");
+  REQUIRE(solves > 100);
+  reproj_median /= solves, reproj_p90 /= solves, imu_chi2_mean /= solves;
+  std::printf("[noisy] after the solves (mean over %d): reprojection median %.3f px, p90 %.3f px (at focal 460), "
+              "IMU r^T r mean %.3f\n", solves, reproj_median, reproj_p90, imu_chi2_mean);
+  // 1 px noise on both ends of each residual (the image's focal is 458, about the virtual 460): the
+  // error norm of a 2-D Gaussian of sigma sqrt(2) px has median 1.67 px, less what the solve absorbs.
+  CHECK(reproj_median > 0.8);
+  CHECK(reproj_median < 2.0);
+  CHECK(reproj_p90 > reproj_median);
+  // VINS-Mono's densities are inflated over the simulated (Kalibr) ones: well below the 15 of a
+  // consistent model, and not zero.
+  CHECK(imu_chi2_mean > 0.0);
+  CHECK(imu_chi2_mean < 15.0);
   CHECK(m.init_time >= 0);
   CHECK(m.init_time < 2.0);
   CHECK(m.gravity_deg < 1.0);
@@ -158,6 +191,26 @@ TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
   CHECK(m.gravity_max_deg < 1.0);
   CHECK(m.ate < 0.1);
   CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
+}
+
+TEST_CASE("sliding window: a speed bound below the motion's speed resets, with the reason, and the run goes on") {
+  const Sim s = make_analytic_sim({10.0, 0.0, false, 7});
+  EstimatorParams p = params_for(s);
+  const double v_peak = peak_speed(s);
+  p.max_speed = 0.5 * v_peak;
+  SlidingWindow<10> est(p);
+  const RunResult r = run(est, s, identity_hook);
+  int speed_resets = 0;
+  for (const Event& e : est.events()) {
+    if (e.kind != Event::Kind::Reset) continue;
+    CHECK_MESSAGE(e.what.find("above max_speed") != std::string::npos, e.what);
+    speed_resets += e.what.find("above max_speed") != std::string::npos;
+  }
+  std::printf("[max_speed %.2f m/s, motion up to %.2f m/s] %d resets, %d initializations, %zu states\n", p.max_speed,
+              v_peak, speed_resets, count_events(est.events(), Event::Kind::Initialized), r.states.size());
+  CHECK(speed_resets >= 1);
+  CHECK(count_events(est.events(), Event::Kind::Initialized) >= 2);  // it re-initializes after a reset
+  for (const State& st : r.states) CHECK(st.v_w.norm() <= p.max_speed);  // no state above the bound is returned
 }
 
 TEST_CASE("sliding window: bad input") {
@@ -194,7 +247,7 @@ TEST_CASE("sliding window: bad input") {
     CHECK(count_events(est.events(), Event::Kind::Initialized) == 2);
     CHECK(est.initialized());
     for (const Event& e : est.events())
-      if (e.kind == Event::Kind::Reset) CHECK(e.what.rfind("reset: ", 0) == 0);
+      if (e.kind == Event::Kind::Reset) CHECK(e.what == "only 0 features tracked in the newest frame");
   }
 }
 

@@ -45,6 +45,7 @@ TEST_CASE("the committed EuRoC config: camera and extrinsic as EuRoC's sensor.ya
   CHECK(c.g_norm == 9.81007);
   CHECK(c.td == 0.0);
   CHECK(c.keyframe_parallax == 10.0);
+  CHECK(c.max_speed == 6.0);
   CHECK(c.max_num_iterations == 8);
   CHECK(c.max_cnt == 150);
   CHECK(c.min_dist == 30.0);
@@ -98,6 +99,8 @@ TEST_CASE("bad configs are refused with the file, the field and the line") {
       {"no extrinsic", replace(euroc, R"(body_T_cam0:[^\]]*\])", ""), "extrinsicRotation", false, false},
       {"non-rigid extrinsic", replace(euroc, R"(0.0148655429818, -0.999880929698)", "0.5, -0.999880929698"), "body_T_cam0"},
       {"td out of range", replace(euroc, R"(td: 0.0)", "td: 5.0"), "td' is 5.0, expected a value in [-1, 1]"},
+      {"negative max_speed", replace(euroc, R"(max_speed: 6.0)", "max_speed: -1"),
+       "max_speed' is -1, expected a value in [0, 10000]"},
   };
   for (const auto& c : cases) {
     const std::string what = c.what;

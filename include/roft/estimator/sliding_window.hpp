@@ -36,6 +36,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -86,6 +87,11 @@ struct EstimatorParams {
   double max_bg = 1.0;                ///< rad/s
   double max_translation_jump = 5.0;  ///< m between consecutive solves (newest frame)
   double max_rotation_jump_deg = 50.0;
+  double max_vertical_jump = 1.0;     ///< m of z between consecutive solves (VINS-Mono's "big z translation")
+  /// m/s: a newest-frame speed above it is a failure (0: no bound). roft's addition, not VINS-Mono's: a
+  /// window whose visual residuals stop constraining it (bad tracks down-weighted by the robust loss)
+  /// follows the IMU alone and accelerates away for seconds before any jump check fires.
+  double max_speed = 0;
   double max_imu_factor_dt = 10.0;    ///< s; longer preintegrations get no IMU factor
   bool marginalize = true;            ///< false: frames leave the window without a prior (a baseline for tests)
   std::int64_t init_attempt_spacing_ns = 100'000'000;  ///< the next initialization attempt only after more than this (VINS-Mono: 0.1 s)
@@ -104,6 +110,7 @@ struct EstimatorParams {
     p.max_num_iterations = c.max_num_iterations;
     p.max_solver_time = c.max_solver_time;
     p.keyframe_parallax = c.keyframe_parallax;
+    p.max_speed = c.max_speed;
     return p;
   }
 };
@@ -130,6 +137,13 @@ struct SolveStats {
   double solve_ms = 0, marginalization_ms = 0;
   int features = 0, residual_blocks = 0, iterations = 0;
   bool has_prior = false;
+  /// Reprojection errors after the solve, px at EstimatorParams::focal_length (median and 90th
+  /// percentile over all projection residuals; 0 when there are none). Pixel-level tracks give about
+  /// their noise here; several px means the tracks and the IMU disagree (bad tracks or a diverging state).
+  double reprojection_median_px = 0, reprojection_p90_px = 0;
+  /// IMU factors after the solve: the largest and the mean squared whitened residual (r^T r over the 15
+  /// components; about 15 when the noise densities describe the IMU, less with VINS-Mono's inflated ones).
+  double imu_chi2_max = 0, imu_chi2_mean = 0;
   // The prior formed after this solve (prior_dim 0: none formed): tangent size, rank above eps, and the
   // extreme eigenvalues of its information H* before the clamp (PSD up to round-off is expected).
   int prior_dim = 0, prior_rank = 0;
@@ -505,6 +519,8 @@ class SlidingWindow {
       }
     }
     features_.set_inverse_depths(inv);
+    reprojection_stats(proj, inv);
+    imu_stats(imu);
     const auto t1 = Clock::now();
 
     // Marginalization, at the values just written.
@@ -555,6 +571,44 @@ class SlidingWindow {
     stats_.has_prior = prior_ != nullptr;
   }
 
+  /// stats_.imu_chi2_*: every IMU factor evaluated at the solved values.
+  void imu_stats(const std::array<std::shared_ptr<ImuFactor>, N + 1>& imu) {
+    stats_.imu_chi2_max = stats_.imu_chi2_mean = 0;
+    int n = 0;
+    for (int k = 1; k <= N; ++k) {
+      if (!imu[static_cast<std::size_t>(k)]) continue;
+      const double* blocks[4] = {pose_[k - 1], sb_[k - 1], pose_[k], sb_[k]};
+      Eigen::Matrix<double, 15, 1> r;
+      if (!imu[static_cast<std::size_t>(k)]->Evaluate(blocks, r.data(), nullptr)) continue;
+      stats_.imu_chi2_max = std::max(stats_.imu_chi2_max, r.squaredNorm());
+      stats_.imu_chi2_mean += r.squaredNorm();
+      ++n;
+    }
+    if (n > 0) stats_.imu_chi2_mean /= n;
+  }
+
+  /// stats_.reprojection_*: every projection factor evaluated at the solved values.
+  template <class P>
+  void reprojection_stats(const std::vector<P>& proj, Eigen::VectorXd& inv) {
+    std::vector<double> e;
+    e.reserve(proj.size());
+    for (const P& pr : proj) {
+      const double* blocks[5] = {pose_[pr.i], pose_[pr.j], ex_, &inv[pr.feature], td_};
+      double r[2];
+      if (!pr.f->Evaluate(blocks, r, nullptr)) continue;
+      e.push_back(std::hypot(r[0], r[1]) / pr.f->sqrt_info() * params_.focal_length);
+    }
+    stats_.reprojection_median_px = stats_.reprojection_p90_px = 0;
+    if (e.empty()) return;
+    const auto at = [&](double q) {
+      auto it = e.begin() + static_cast<std::ptrdiff_t>(q * static_cast<double>(e.size() - 1));
+      std::nth_element(e.begin(), it, e.end());
+      return *it;
+    };
+    stats_.reprojection_median_px = at(0.5);
+    stats_.reprojection_p90_px = at(0.9);
+  }
+
   void finish_marginalization(std::unique_ptr<MarginalizationInfo> info,
                               const std::unordered_map<const double*, double*>& shift) {
     info->marginalize();
@@ -584,13 +638,17 @@ class SlidingWindow {
     if (!s.p_w_b.allFinite() || !s.q_w_b.coeffs().allFinite() || !s.v_w.allFinite()) return "non-finite state";
     const double dp = (s.p_w_b - last_p_).norm();
     if (dp > params_.max_translation_jump) return "translation jump of " + std::to_string(dp) + " m";
+    const double dz = std::abs(s.p_w_b.z() - last_p_.z());
+    if (dz > params_.max_vertical_jump) return "vertical jump of " + std::to_string(dz) + " m";
+    if (params_.max_speed > 0 && s.v_w.norm() > params_.max_speed)
+      return "speed " + std::to_string(s.v_w.norm()) + " m/s above max_speed " + std::to_string(params_.max_speed) + " m/s";
     const double dq = Eigen::AngleAxisd(last_q_.conjugate() * s.q_w_b).angle() * 180.0 / M_PI;
     if (dq > params_.max_rotation_jump_deg) return "rotation jump of " + std::to_string(dq) + " deg";
     return {};
   }
 
   void reset(std::int64_t t, const std::string& why) {
-    record(t, Event::Kind::Reset, "reset: " + why);
+    record(t, Event::Kind::Reset, why);
     clear_state();
   }
 

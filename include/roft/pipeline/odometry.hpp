@@ -22,7 +22,8 @@
 //   Tracker    frontend::FeatureFrame track(std::int64_t t_ns, const cv::Mat& gray8)
 //              (frontend::FeatureTracker<Flow, Rejector, Detector, Camera>)
 //   Estimator  add_imu(const ImuSample&), std::optional<estimator::State> add_frame(const
-//              frontend::FeatureFrame&), double td() const   (estimator::SlidingWindow<N>)
+//              frontend::FeatureFrame&), double td() const   (estimator::SlidingWindow<N>);
+//              optional: last_solve().features, .reprojection_median_px, .imu_chi2_max (recorded per frame when present)
 // Odometry holds references: the tracker and the estimator outlive it (SlidingWindow is
 // neither copyable nor movable).
 #pragma once
@@ -70,6 +71,11 @@ struct FrameRecord {
   bool estimated = false;    ///< the estimator returned a state for it
   double track_ms = 0;       ///< tracker time
   double estimate_ms = 0;    ///< estimator time (add_frame: triangulation, solve, marginalization, slide)
+  /// Features with a depth in the estimator's last solve for this frame (-1: not published, no solve, or
+  /// an estimator without last_solve()); a window that loses its visual constraints shows here first.
+  int solve_features = -1;
+  double solve_reprojection_px = -1;  ///< median reprojection error after that solve (last_solve().reprojection_median_px)
+  double solve_imu_chi2 = -1;         ///< largest IMU-factor r^T r after that solve (last_solve().imu_chi2_max)
 };
 
 template <TrackerPolicy Tracker, EstimatorPolicy Estimator>
@@ -159,6 +165,15 @@ class Odometry {
       const auto t0 = Clock::now();
       const std::optional<estimator::State> s = estimator_.add_frame(p.frame);
       rec.estimate_ms = ms_since(t0);
+      if constexpr (requires { estimator_.last_solve().features; }) {
+        if (s) rec.solve_features = estimator_.last_solve().features;
+      }
+      if constexpr (requires { estimator_.last_solve().reprojection_median_px; }) {
+        if (s) rec.solve_reprojection_px = estimator_.last_solve().reprojection_median_px;
+      }
+      if constexpr (requires { estimator_.last_solve().imu_chi2_max; }) {
+        if (s) rec.solve_imu_chi2 = estimator_.last_solve().imu_chi2_max;
+      }
       if (s) {
         rec.estimated = true;
         states_.push_back(*s);
