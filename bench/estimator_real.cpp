@@ -1,7 +1,9 @@
 // estimator_real — the sliding-window estimator on real EuRoC data, against ground truth.
 //
 //   estimator_real SEQUENCE_DIR [--config examples/config/euroc_mono_imu.yaml] [--flow klt|raft]
-//                  [--frames N] [--out trajectory.tum]
+//                  [--frames N] [--out trajectory.tum] [--reanchor point|depth]
+// --reanchor: what a feature keeps when its anchor frame is marginalized (FeatureManagerOptions::reanchor):
+// its estimated point (roft's default) or only its depth (VINS-Mono's removeBackShiftDepth).
 //
 // SEQUENCE_DIR is an EuRoC/ASL folder with ground truth (the project's
 // shared/data/euroc/MH_01_excerpt: 15 s of hand-held excitation, then 15 s standing still).
@@ -42,7 +44,8 @@ using Camera = camera::PinholeRadtan<double>;
 namespace {
 
 const char* kUsage =
-    "usage: estimator_real SEQUENCE_DIR [--config F] [--flow klt|raft] [--frames N] [--out trajectory.tum]\n";
+    "usage: estimator_real SEQUENCE_DIR [--config F] [--flow klt|raft] [--frames N] [--out trajectory.tum]\n"
+    "       [--reanchor point|depth]\n";
 
 struct Run {
   std::vector<estimator::State> states;
@@ -52,8 +55,11 @@ struct Run {
 };
 
 template <class Tracker>
-Run run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, int frames) {
-  estimator::SlidingWindow<10> sw(estimator::EstimatorParams::from_config(cfg));
+Run run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, int frames,
+        estimator::FeatureManagerOptions::Reanchor reanchor) {
+  estimator::EstimatorParams params = estimator::EstimatorParams::from_config(cfg);
+  params.features.reanchor = reanchor;
+  estimator::SlidingWindow<10> sw(params);
   Run r;
   std::size_t imu_next = 0;
   const auto& images = ds.cameras[0].images;
@@ -85,6 +91,7 @@ int main(int argc, char** argv) {
   const examples::Cli cli("estimator_real", kUsage);
   std::string dir, config = ROFT_SOURCE_DIR "/examples/config/euroc_mono_imu.yaml", flow = "klt", out;
   int frames = 1 << 30;
+  auto reanchor = estimator::FeatureManagerOptions::Reanchor::KeepPoint;
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
     auto value = [&]() -> std::string {
@@ -97,7 +104,12 @@ int main(int argc, char** argv) {
       if (flow != "klt" && flow != "raft") cli.usage_error("--flow expects klt or raft, got '" + flow + "'");
     } else if (s == "--frames") frames = cli.integer(s, value(), 1);
     else if (s == "--out") out = value();
-    else if (s.rfind("--", 0) == 0) cli.usage_error("unknown option " + s);
+    else if (s == "--reanchor") {
+      const std::string v = value();
+      if (v != "point" && v != "depth") cli.usage_error("--reanchor expects point or depth, got '" + v + "'");
+      reanchor = v == "point" ? estimator::FeatureManagerOptions::Reanchor::KeepPoint
+                              : estimator::FeatureManagerOptions::Reanchor::KeepDepth;
+    } else if (s.rfind("--", 0) == 0) cli.usage_error("unknown option " + s);
     else if (dir.empty()) dir = s;
     else cli.usage_error("one sequence folder expected");
   }
@@ -121,7 +133,7 @@ int main(int argc, char** argv) {
       fp.threshold_px = cfg.F_threshold;
       frontend::FeatureTracker<flow::KltFlow, frontend::FundamentalRansacRejector, frontend::GfttDetector, Camera> t(
           flow::KltFlow{}, frontend::FundamentalRansacRejector(fp), {}, cam, tp);
-      r = run(t, ds, cfg, frames);
+      r = run(t, ds, cfg, frames, reanchor);
     } else {
       tp.equalize = false;
       raft::VideoOptions vo;
@@ -129,7 +141,7 @@ int main(int argc, char** argv) {
       vo.iters = 6;
       frontend::FeatureTracker<flow::RaftFlow<raft::RaftSmall>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
           flow::RaftFlow<raft::RaftSmall>(ROFT_SOURCE_DIR "/weights/raft-small.safetensors", vo), {}, {}, cam, tp);
-      r = run(t, ds, cfg, frames);
+      r = run(t, ds, cfg, frames, reanchor);
     }
     for (const auto& e : r.events) {
       const char* kind[] = {"init failed", "initialized", "reset", "frame dropped"};

@@ -436,6 +436,21 @@ TEST_SUITE("estimator") {
     }
     std::printf("  depth shift to the new anchor: max relative change of the 3-D point %.3g\n", worst);
     CHECK(worst <= 1e-9);
+    {  // VINS-Mono's rule (Reanchor::KeepDepth): the depth in the new anchor, on its raw observation.
+      estimator::FeatureManagerOptions o;
+      o.reanchor = estimator::FeatureManagerOptions::Reanchor::KeepDepth;
+      FeatureManager<10> fv(o);
+      std::mt19937 rng2(5);
+      for (int k = 0; k <= 10; ++k) fv.add_frame(k, world_frame(w, k, 1.0 / 460, rng2), 0.0);
+      fv.triangulate(w.p_w_b, w.q_w_b, w.p_b_c, w.q_b_c);
+      const estimator::FeatureTrack t0 = fv.track(0);
+      const Eigen::Vector3d X = w.R_w_c(0) * (t0.depth * t0.observations[0].point) + w.p_w_c(0);
+      const double z_new = (w.R_w_c(1).transpose() * (X - w.p_w_c(1))).z();
+      const Eigen::Vector3d raw = t0.at(1).point;
+      fv.remove_oldest_shift_depth(w.camera(0), w.camera(1));
+      CHECK(fv.track(0).observations[0].point == raw);
+      CHECK(fv.track(0).depth == doctest::Approx(z_new).epsilon(1e-12));
+    }
     // A depth that would come out behind the new anchor falls back to init_depth.
     FeatureManager<10> fm2;
     for (int k = 0; k < 3; ++k) {

@@ -20,7 +20,7 @@
 // The answer says whether the second-newest frame is kept: true → the estimator marginalizes the oldest
 // frame (remove_oldest_shift_depth: features anchored there move to the next frame with their estimated
 // 3-D point unchanged, the new anchor ray being the estimate's bearing rather than that frame's raw
-// observation; VINS-Mono keeps only the depth), false → it drops the second-newest (remove_second_newest).
+// observation; VINS-Mono keeps only the depth: FeatureManagerOptions::reanchor), false → it drops the second-newest (remove_second_newest).
 //
 // Triangulation (triangulate): every "solvable" feature (VINS-Mono's rule: >= 2 observations and
 // start_frame < WindowSize - 2) without a depth yet is triangulated by the linear (DLT) method from all
@@ -99,6 +99,11 @@ struct FeatureManagerOptions {
   double max_depth = std::numeric_limits<double>::infinity();  ///< m
   double init_depth = 5.0;         ///< m, VINS-Mono's INIT_DEPTH
   bool fallback_to_init_depth = true;
+  /// What a feature keeps when its anchor frame is marginalized (remove_oldest_shift_depth): its
+  /// estimated 3-D point, the new anchor ray being that point's bearing (roft's default), or, as
+  /// VINS-Mono's removeBackShiftDepth, only the depth, on the next frame's raw observation ray.
+  enum class Reanchor { KeepPoint, KeepDepth };
+  Reanchor reanchor = Reanchor::KeepPoint;
 };
 
 /// What add_frame saw, for logs and tests.
@@ -415,9 +420,11 @@ class FeatureManager {
         const double z = X_new.z();
         if (z > 0) {
           t.depth = z;
-          FeaturePerFrame& anchor = t.observations.front();
-          anchor.point = X_new / z;
-          if (td) anchor.point += (*td - anchor.td) * Eigen::Vector3d(anchor.velocity.x(), anchor.velocity.y(), 0.0);
+          if (options_.reanchor == FeatureManagerOptions::Reanchor::KeepPoint) {
+            FeaturePerFrame& anchor = t.observations.front();
+            anchor.point = X_new / z;
+            if (td) anchor.point += (*td - anchor.td) * Eigen::Vector3d(anchor.velocity.x(), anchor.velocity.y(), 0.0);
+          }
         } else {
           t.depth = options_.init_depth;
           t.status = DepthStatus::DefaultDepth;
