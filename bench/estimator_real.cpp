@@ -3,7 +3,7 @@
 //   estimator_real SEQUENCE_DIR [--config examples/config/euroc_mono_imu.yaml] [--flow klt|raft]
 //                  [--frames N] [--out trajectory.tum] [--reanchor point|depth]
 // --reanchor: what a feature keeps when its anchor frame is marginalized (FeatureManagerOptions::reanchor):
-// its estimated point (roft's default) or only its depth (VINS-Mono's removeBackShiftDepth).
+// only its depth (VINS-Mono's removeBackShiftDepth, the default) or its estimated point.
 //
 // SEQUENCE_DIR is an EuRoC/ASL folder with ground truth (the project's
 // shared/data/euroc/MH_01_excerpt: 15 s of hand-held excitation, then 15 s standing still).
@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
   const examples::Cli cli("estimator_real", kUsage);
   std::string dir, config = ROFT_SOURCE_DIR "/examples/config/euroc_mono_imu.yaml", flow = "klt", out;
   int frames = 1 << 30;
-  auto reanchor = estimator::FeatureManagerOptions::Reanchor::KeepPoint;
+  auto reanchor = estimator::FeatureManagerOptions{}.reanchor;
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
     auto value = [&]() -> std::string {

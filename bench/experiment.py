@@ -6,6 +6,7 @@
         [--presets normal,textureless,lighting,dark,aggressive] [--trackers raft,raft-refined,klt]
         [--report docs/results.md] [--figures docs/results] [--report-only]
         [--umavi dark,lighting,textureless] [--umavi-duration 30] [--umavi-seeds 1] [--jobs N]
+        [--reanchor depth|point] [--runs sim_data/exp_runs_REANCHOR]
 
 For every seed, trajectory and preset it renders the sequence if it is missing (roft_simulate
 --preset P --trajectory ../shared/data/euroc/groundtruth/SEQ.csv --seed S --duration D --depth on),
@@ -23,6 +24,8 @@ reported: the estimate's end-point error after aligning its first pose to the gr
 --align_origin), as a fraction of the path length over the same span — on a closed loop this is
 how far the estimate ends from where it started, the paper's UMA-VI criterion — beside the
 plain distance between the estimate's first and last positions.
+--reanchor is passed to roft_vio (the estimator's re-anchoring rule, docs/estimator.md); each rule
+has its own runs folder by default (sim_data/exp_runs_depth, sim_data/exp_runs_point).
 Results depend on the machine only through floating-point round-off (one binary is deterministic).
 """
 import argparse
@@ -90,7 +93,8 @@ def run_vio(args, seq_dir, run_dir, tracker, config, extra=()):
         return False
     run_dir.mkdir(parents=True, exist_ok=True)
     cmd = [Path(args.build) / "examples" / "roft_vio", "--dataset", seq_dir, "--config",
-           ROOT / "examples" / "config" / config, "--out", run_dir, *extra] + TRACKERS[tracker]
+           ROOT / "examples" / "config" / config, "--out", run_dir, "--reanchor", args.reanchor,
+           *extra] + TRACKERS[tracker]
     t = time.time()
     rc = sh(cmd, run_dir / "roft_vio.log")
     if rc != 0 or not (run_dir / "metrics.json").exists():
@@ -276,7 +280,8 @@ def report(args):
              f"{', '.join(str(s) for s in sorted(seeds_done)) or '(none yet)'}, the first "
              f"{', '.join(f'{v:g}' for v in spans) or args.duration} s of each "
              "trajectory rendered by `roft_simulate` (752x480 at 20 Hz, IMU 200 Hz with EuRoC's noise; "
-             "`docs/simulator.md`), `roft_vio` with `examples/config/euroc_mono_imu.yaml` (10 Hz to the estimator), "
+             f"`docs/simulator.md`), `roft_vio --reanchor {args.reanchor}` with `examples/config/euroc_mono_imu.yaml` "
+             "(10 Hz to the estimator), "
              "evaluated as evo does (`evo_ape euroc GT EST -a`, `evo_rpe euroc GT EST -a --delta 1 --delta_unit f`, "
              "translation, metres). Trackers: **RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
              "warm start, KD-tree motion rejector (the paper's Algorithm 1); **RAFT refined** = the same with "
@@ -361,7 +366,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default=str(ROOT / "build"))
     ap.add_argument("--data", default=str(ROOT / "sim_data" / "exp"))
-    ap.add_argument("--runs", default=str(ROOT / "sim_data" / "exp_runs"))
+    ap.add_argument("--runs", default=None, help="default: sim_data/exp_runs_REANCHOR")
+    ap.add_argument("--reanchor", default="depth", choices=["depth", "point"],
+                    help="the estimator's re-anchoring rule (roft_vio --reanchor; default VINS-Mono's, depth)")
     ap.add_argument("--seeds", default="1,2")
     ap.add_argument("--duration", default="20")
     ap.add_argument("--sequences", default="MH_05_difficult,V1_03_difficult,V2_03_difficult")
@@ -375,6 +382,8 @@ def main():
     ap.add_argument("--umavi-duration", default="30")
     ap.add_argument("--umavi-seeds", default="1")
     args = ap.parse_args()
+    if args.runs is None:
+        args.runs = str(ROOT / "sim_data" / f"exp_runs_{args.reanchor}")
     args.seeds = [int(s) for s in args.seeds.split(",")]
     args.sequences = args.sequences.split(",")
     args.presets = args.presets.split(",")

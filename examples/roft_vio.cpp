@@ -3,6 +3,7 @@
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
 //            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop] [--features]
+//            [--reanchor depth|point]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
@@ -11,6 +12,8 @@
 // --publish-hz: frames per second handed to the estimator (default: the config's `freq`; 0: all).
 // --refine on|drop: RAFT's points refined on the full-resolution images (flow::RefinedFlow, roft's
 // addition to the paper's tracker; default off). --features: also write every frame's feature message.
+// --reanchor: what a feature keeps when its anchor frame is marginalized (estimator::FeatureManagerOptions::
+// reanchor): its depth on the next frame's ray (VINS-Mono, the default) or its estimated point.
 //
 // The stream is replayed as a robot would see it: IMU samples and images merged by timestamp (the
 // IMU up to an image's time first), fed to pipeline::Odometry.
@@ -72,7 +75,9 @@ const char* kUsage =
     "  --scale S, --iters N, --weights FILE   RAFT: input scale (0.5), GRU iterations (6), checkpoint\n"
     "  --refine on|off|drop  RAFT: refine each point on the full-resolution images (default off);\n"
     "                    drop: a point whose refinement fails (in the image, textured) is lost\n"
-    "  --features        also write DIR/features.csv (every frame's feature message)\n";
+    "  --features        also write DIR/features.csv (every frame's feature message)\n"
+    "  --reanchor R      depth (default, VINS-Mono) or point: what a feature keeps when its anchor frame\n"
+    "                    is marginalized (docs/estimator.md)\n";
 
 struct Options {
   std::string dataset = ROFT_DEFAULT_DATASET, config = ROFT_DEFAULT_CONFIG, tracker = "raft", out = "roft_vio_out";
@@ -82,6 +87,7 @@ struct Options {
   float scale = 0.5f;
   int iters = 6;
   bool refine = false, refine_drop = false, features = false;
+  estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
 };
 
 /// The tracker, with each frame's feature message optionally appended to a CSV (roft_track's format).
@@ -105,7 +111,9 @@ struct Result {
 
 template <class Tracker>
 Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, const Options& o) {
-  estimator::SlidingWindow<10> est(estimator::EstimatorParams::from_config(cfg));
+  estimator::EstimatorParams params = estimator::EstimatorParams::from_config(cfg);
+  params.features.reanchor = o.reanchor;
+  estimator::SlidingWindow<10> est(params);
   pipeline::OdometryParams op;
   op.publish_hz = o.publish_hz >= 0 ? o.publish_hz : cfg.freq;
   std::ofstream csv;
@@ -224,6 +232,12 @@ int main(int argc, char** argv) {
       o.refine = o.refine_drop || cli.onoff(s, v);
     }
     else if (s == "--features") o.features = true;
+    else if (s == "--reanchor") {
+      const std::string v = value();
+      if (v != "depth" && v != "point") cli.usage_error("--reanchor expects depth or point, got '" + v + "'");
+      o.reanchor = v == "point" ? estimator::FeatureManagerOptions::Reanchor::KeepPoint
+                                : estimator::FeatureManagerOptions::Reanchor::KeepDepth;
+    }
     else cli.usage_error("unknown argument " + s);
   }
   try {

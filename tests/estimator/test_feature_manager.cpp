@@ -395,7 +395,9 @@ TEST_SUITE("estimator") {
   TEST_CASE("feature manager: marginalizing the oldest frame shifts depths and keeps the 3-D points") {
     std::mt19937 rng(9);
     const World w = make_world(11, 60, rng);
-    FeatureManager<10> fm;
+    estimator::FeatureManagerOptions keep_point;
+    keep_point.reanchor = estimator::FeatureManagerOptions::Reanchor::KeepPoint;
+    FeatureManager<10> fm(keep_point);
     // 40 features seen in every frame 0..10, 10 seen only in frames 0-1 (removed with frame 0: one
     // observation left), 10 born in frame 2. About 1 px of noise (1/460 on the normalized plane): the
     // point must be kept even though the new anchor's raw observation is off its ray (VINS-Mono's
@@ -436,10 +438,8 @@ TEST_SUITE("estimator") {
     }
     std::printf("  depth shift to the new anchor: max relative change of the 3-D point %.3g\n", worst);
     CHECK(worst <= 1e-9);
-    {  // VINS-Mono's rule (Reanchor::KeepDepth): the depth in the new anchor, on its raw observation.
-      estimator::FeatureManagerOptions o;
-      o.reanchor = estimator::FeatureManagerOptions::Reanchor::KeepDepth;
-      FeatureManager<10> fv(o);
+    {  // VINS-Mono's rule (Reanchor::KeepDepth, the default): the depth in the new anchor, on its raw observation.
+      FeatureManager<10> fv;
       std::mt19937 rng2(5);
       for (int k = 0; k <= 10; ++k) fv.add_frame(k, world_frame(w, k, 1.0 / 460, rng2), 0.0);
       fv.triangulate(w.p_w_b, w.q_w_b, w.p_b_c, w.q_b_c);

@@ -308,20 +308,33 @@ Mh05 make_mh05_sim(double duration, unsigned seed) {
 // 0.75-0.85 deg, scale 0.8-5.3 %, no resets. (Before the features' re-anchoring kept their estimated
 // points, FeatureManager::remove_oldest_shift_depth, 1 px noise expanded the trajectory by 1-2 % and
 // the ATE was 0.05-0.15 m.) The ATE bound is the target; seeds 21/22 measured 0.047/0.045 m.
+//
+// Both re-anchoring rules (FeatureManagerOptions::reanchor) run: under this white 1 px noise KeepPoint
+// meets the target; VINS-Mono's KeepDepth, the default because it is the better one with real
+// trackers' errors (docs/estimator.md), measured 0.053/0.149/0.136/0.101/0.132/0.109 m on seeds 21-26
+// and is held to the guard it had before (0.2 m).
 TEST_CASE("sliding window: 60 s of EuRoC MH_05's motion, 1 px features, EuRoC IMU noise") {
+  using Reanchor = FeatureManagerOptions::Reanchor;
   for (const unsigned seed : {21u, 22u}) {
-    CAPTURE(seed);
     const Mh05 m = make_mh05_sim(60.0, seed);
     const Sim& s = m.sim;
-    SlidingWindow<10> est(params_for(s));
-    const RunResult r = run(est, s, identity_hook);
-    const Metrics mt = evaluate(est, s, r, ("MH_05 60 s, seed " + std::to_string(seed)).c_str());
-    CHECK(mt.init_time >= 0);
-    CHECK(mt.init_time < 5.0);
-    CHECK(mt.init_gravity_deg < 1.0);
-    CHECK(mt.init_scale_err < 0.08);
-    CHECK(mt.gravity_max_deg < 1.0);
-    CHECK(mt.ate < 0.1);
-    CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
+    for (const Reanchor rule : {Reanchor::KeepPoint, Reanchor::KeepDepth}) {
+      const bool keep_point = rule == Reanchor::KeepPoint;
+      CAPTURE(seed);
+      CAPTURE(keep_point);
+      EstimatorParams p = params_for(s);
+      p.features.reanchor = rule;
+      SlidingWindow<10> est(p);
+      const RunResult r = run(est, s, identity_hook);
+      const Metrics mt = evaluate(est, s, r, ("MH_05 60 s, seed " + std::to_string(seed) +
+                                              (keep_point ? ", KeepPoint" : ", KeepDepth")).c_str());
+      CHECK(mt.init_time >= 0);
+      CHECK(mt.init_time < 5.0);
+      CHECK(mt.init_gravity_deg < 1.0);
+      CHECK(mt.init_scale_err < 0.08);
+      CHECK(mt.gravity_max_deg < 1.0);
+      CHECK(mt.ate < (keep_point ? 0.1 : 0.2));
+      CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
+    }
   }
 }
