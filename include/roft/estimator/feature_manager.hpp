@@ -56,8 +56,8 @@ namespace roft::estimator {
 
 /// One observation of a feature in one frame of the window.
 struct FeaturePerFrame {
-  /// undistorted normalized point (x, y, 1); in a track's anchor after remove_oldest_shift_depth, the
-  /// estimated point's bearing instead
+  /// undistorted normalized point (x, y, 1); in a track's anchor after remove_oldest_shift_depth with
+  /// FeatureManagerOptions::Reanchor::KeepPoint, the estimated point's bearing instead
   Eigen::Vector3d point = Eigen::Vector3d::UnitZ();
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();        ///< pixel in the raw image
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  ///< on the normalized plane, 1/s
@@ -384,20 +384,22 @@ class FeatureManager {
 
   /// The oldest frame leaves the window (marginalized), and every frame index moves down by one. A
   /// feature anchored in it loses that observation and, with fewer than 2 left, is removed; otherwise
-  /// its estimated point X = old_cam.R (depth · p_old) + old_cam.p moves to the new anchor (the next
-  /// frame) unchanged: new depth = z of X_new = new_cam⁻¹ X, and the new anchor's ray (its `point`)
-  /// becomes X_new / z, the estimate's bearing, instead of that frame's raw observation. A depth that
-  /// is not positive there falls back to init_depth (the raw ray kept). `old_cam`, `new_cam`: T_w_c of
-  /// frames 0 and 1 before the removal. `td` (s), when given: the current camera-IMU offset; the rays
-  /// are then taken at the state times as ProjectionTdFactor takes them (point - (td - obs.td) velocity).
+  /// its estimated point X = old_cam.R (depth · p_old) + old_cam.p gives the new anchor (the next frame)
+  /// its depth: z of X_new = new_cam⁻¹ X. With options().reanchor = KeepDepth (the default, VINS-Mono's
+  /// removeBackShiftDepth) the new anchor keeps its raw observation as the ray, so the point moves onto
+  /// that ray; with KeepPoint the ray (its `point`) becomes X_new / z, the estimate's bearing, and X is
+  /// unchanged. A depth that is not positive there falls back to init_depth (the raw ray kept).
+  /// `old_cam`, `new_cam`: T_w_c of frames 0 and 1 before the removal. `td` (s), when given: the current
+  /// camera-IMU offset; the rays are then taken at the state times as ProjectionTdFactor takes them
+  /// (point - (td - obs.td) velocity).
   ///
-  /// VINS-Mono's removeBackShiftDepth keeps only the depth and puts the point on the new anchor's raw,
-  /// noisy ray, which the anchor-based reprojection factor then treats as exact: every marginalized
-  /// keyframe replaces each surviving feature's estimated bearing by a fresh measurement, whose noise is
-  /// no longer averaged with the other observations (the frame-1 observation has already entered the
-  /// prior through the marginalized factor 0 → 1). On issue 4's 60 s MH_05 run with 1 px noise that
-  /// biased the scale up by 1-2 % (ATE 0.05-0.15 m); keeping the estimated point: scale within 0.6 %,
-  /// ATE 0.03-0.08 m (docs/estimator.md).
+  /// The anchor-based reprojection factor treats the anchor ray as exact. Under white pixel noise
+  /// KeepDepth thus replaces each surviving feature's estimated bearing by one fresh noisy measurement
+  /// at every marginalized keyframe: on issue 4's 60 s MH_05 run with 1 px noise the scale came out
+  /// 1-2 % large (ATE 0.05-0.15 m), with KeepPoint within 0.6 % (0.03-0.08 m). Real trackers' errors
+  /// drift along the track instead, and there the raw ray agrees better with the track's later
+  /// observations: KeepDepth is better on real EuRoC MH_01 and on 12 of 16 rendered sequences
+  /// (docs/estimator.md), hence the default.
   void remove_oldest_shift_depth(const CameraPose& old_cam, const CameraPose& new_cam,
                                  std::optional<double> td = std::nullopt) {
     const auto at_state_time = [&](const FeaturePerFrame& o) {
