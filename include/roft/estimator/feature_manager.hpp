@@ -20,7 +20,8 @@
 // The answer says whether the second-newest frame is kept: true → the estimator marginalizes the oldest
 // frame (remove_oldest_shift_depth: features anchored there move to the next frame with their depth
 // there, on that frame's raw observation ray, as VINS-Mono; or, FeatureManagerOptions::reanchor =
-// KeepPoint, with their estimated 3-D point unchanged, the new anchor ray being its bearing), false → it drops the second-newest (remove_second_newest).
+// KeepPoint, with their estimated 3-D point unchanged, the new anchor ray being its bearing), false →
+// it drops the second-newest (remove_second_newest).
 //
 // Triangulation (triangulate): every "solvable" feature (VINS-Mono's rule: >= 2 observations and
 // start_frame < WindowSize - 2) without a depth yet is triangulated by the linear (DLT) method from all
@@ -103,8 +104,8 @@ struct FeatureManagerOptions {
   /// VINS-Mono's removeBackShiftDepth, only the depth, on the next frame's raw observation ray (the
   /// default), or its estimated 3-D point, the new anchor ray being that point's bearing. KeepPoint is
   /// better under white pixel noise (60 s MH_05 synthetic, 1 px: ATE 0.031-0.081 m against
-  /// 0.053-0.149 m), KeepDepth with real trackers' errors, which drift with the track (real MH_01 and
-  /// 11 of 13 rendered sequences with KLT: docs/estimator.md).
+  /// 0.053-0.149 m), KeepDepth with real trackers' errors, which drift with the track (real MH_01 with
+  /// KLT and RAFT, 12 of 16 rendered runs: docs/estimator.md).
   enum class Reanchor { KeepDepth, KeepPoint };
   Reanchor reanchor = Reanchor::KeepDepth;
 };

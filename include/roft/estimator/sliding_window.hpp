@@ -519,8 +519,6 @@ class SlidingWindow {
       }
     }
     features_.set_inverse_depths(inv);
-    reprojection_stats(proj, inv);
-    imu_stats(imu);
     const auto t1 = Clock::now();
 
     // Marginalization, at the values just written.
@@ -569,6 +567,9 @@ class SlidingWindow {
     stats_.residual_blocks = blocks;
     stats_.iterations = static_cast<int>(summary.iterations.size());
     stats_.has_prior = prior_ != nullptr;
+    // At the solved values (marginalization does not change them), outside the timed solve.
+    reprojection_stats(proj, inv);
+    imu_stats(imu);
   }
 
   /// stats_.imu_chi2_*: every IMU factor evaluated at the solved values.
@@ -589,7 +590,7 @@ class SlidingWindow {
 
   /// stats_.reprojection_*: every projection factor evaluated at the solved values.
   template <class P>
-  void reprojection_stats(const std::vector<P>& proj, Eigen::VectorXd& inv) {
+  void reprojection_stats(const std::vector<P>& proj, const Eigen::VectorXd& inv) {
     std::vector<double> e;
     e.reserve(proj.size());
     for (const P& pr : proj) {

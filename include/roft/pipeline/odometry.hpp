@@ -23,7 +23,7 @@
 //              (frontend::FeatureTracker<Flow, Rejector, Detector, Camera>)
 //   Estimator  add_imu(const ImuSample&), std::optional<estimator::State> add_frame(const
 //              frontend::FeatureFrame&), double td() const   (estimator::SlidingWindow<N>);
-//              optional: last_solve().features, .reprojection_median_px, .imu_chi2_max (recorded per frame when present)
+//              optional: last_solve() returning estimator::SolveStats (recorded per frame when present)
 // Odometry holds references: the tracker and the estimator outlive it (SlidingWindow is
 // neither copyable nor movable).
 #pragma once
@@ -165,14 +165,13 @@ class Odometry {
       const auto t0 = Clock::now();
       const std::optional<estimator::State> s = estimator_.add_frame(p.frame);
       rec.estimate_ms = ms_since(t0);
-      if constexpr (requires { estimator_.last_solve().features; }) {
-        if (s) rec.solve_features = estimator_.last_solve().features;
-      }
-      if constexpr (requires { estimator_.last_solve().reprojection_median_px; }) {
-        if (s) rec.solve_reprojection_px = estimator_.last_solve().reprojection_median_px;
-      }
-      if constexpr (requires { estimator_.last_solve().imu_chi2_max; }) {
-        if (s) rec.solve_imu_chi2 = estimator_.last_solve().imu_chi2_max;
+      if constexpr (requires { estimator_.last_solve(); }) {  // estimator::SolveStats
+        if (s) {
+          const auto& st = estimator_.last_solve();
+          rec.solve_features = st.features;
+          rec.solve_reprojection_px = st.reprojection_median_px;
+          rec.solve_imu_chi2 = st.imu_chi2_max;
+        }
       }
       if (s) {
         rec.estimated = true;
