@@ -1,9 +1,11 @@
 // estimator_real — the sliding-window estimator on real EuRoC data, against ground truth.
 //
 //   estimator_real SEQUENCE_DIR [--config examples/config/euroc_mono_imu.yaml] [--flow klt|raft]
-//                  [--frames N] [--out trajectory.tum] [--reanchor point|depth]
+//                  [--frames N] [--out trajectory.tum] [--reanchor depth|point] [--init-frames window|all]
 // --reanchor: what a feature keeps when its anchor frame is marginalized (FeatureManagerOptions::reanchor):
 // only its depth (VINS-Mono's removeBackShiftDepth, the default) or its estimated point.
+// --init-frames: the frames the initialization's visual-inertial alignment runs over
+// (EstimatorParams::init_all_frames): the window's (default) or every frame since its oldest (VINS-Mono).
 //
 // SEQUENCE_DIR is an EuRoC/ASL folder with ground truth (the project's
 // shared/data/euroc/MH_01_excerpt: 15 s of hand-held excitation, then 15 s standing still).
@@ -45,7 +47,7 @@ namespace {
 
 const char* kUsage =
     "usage: estimator_real SEQUENCE_DIR [--config F] [--flow klt|raft] [--frames N] [--out trajectory.tum]\n"
-    "       [--reanchor point|depth]\n";
+    "       [--reanchor depth|point] [--init-frames window|all]\n";
 
 struct Run {
   std::vector<estimator::State> states;
@@ -54,11 +56,17 @@ struct Run {
   double track_ms = 0;
 };
 
+/// What the command line changes in the estimator's parameters.
+struct EstimatorOptions {
+  estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
+  bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
+};
+
 template <class Tracker>
-Run run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, int frames,
-        estimator::FeatureManagerOptions::Reanchor reanchor) {
+Run run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, int frames, const EstimatorOptions& opt) {
   estimator::EstimatorParams params = estimator::EstimatorParams::from_config(cfg);
-  params.features.reanchor = reanchor;
+  params.features.reanchor = opt.reanchor;
+  params.init_all_frames = opt.init_all_frames;
   estimator::SlidingWindow<10> sw(params);
   Run r;
   std::size_t imu_next = 0;
@@ -91,7 +99,7 @@ int main(int argc, char** argv) {
   const examples::Cli cli("estimator_real", kUsage);
   std::string dir, config = ROFT_SOURCE_DIR "/examples/config/euroc_mono_imu.yaml", flow = "klt", out;
   int frames = 1 << 30;
-  auto reanchor = estimator::FeatureManagerOptions{}.reanchor;
+  EstimatorOptions opt;
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
     auto value = [&]() -> std::string {
@@ -99,17 +107,14 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     if (s == "--config") config = value();
-    else if (s == "--flow") {
-      flow = value();
-      if (flow != "klt" && flow != "raft") cli.usage_error("--flow expects klt or raft, got '" + flow + "'");
-    } else if (s == "--frames") frames = cli.integer(s, value(), 1);
+    else if (s == "--flow") flow = cli.choice<std::string>(s, value(), {{"klt", "klt"}, {"raft", "raft"}});
+    else if (s == "--frames") frames = cli.integer(s, value(), 1);
     else if (s == "--out") out = value();
     else if (s == "--reanchor") {
-      const std::string v = value();
-      if (v != "point" && v != "depth") cli.usage_error("--reanchor expects point or depth, got '" + v + "'");
-      reanchor = v == "point" ? estimator::FeatureManagerOptions::Reanchor::KeepPoint
-                              : estimator::FeatureManagerOptions::Reanchor::KeepDepth;
-    } else if (s.rfind("--", 0) == 0) cli.usage_error("unknown option " + s);
+      using R = estimator::FeatureManagerOptions::Reanchor;
+      opt.reanchor = cli.choice<R>(s, value(), {{"depth", R::KeepDepth}, {"point", R::KeepPoint}});
+    } else if (s == "--init-frames") opt.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
+    else if (s.rfind("--", 0) == 0) cli.usage_error("unknown option " + s);
     else if (dir.empty()) dir = s;
     else cli.usage_error("one sequence folder expected");
   }
@@ -133,7 +138,7 @@ int main(int argc, char** argv) {
       fp.threshold_px = cfg.F_threshold;
       frontend::FeatureTracker<flow::KltFlow, frontend::FundamentalRansacRejector, frontend::GfttDetector, Camera> t(
           flow::KltFlow{}, frontend::FundamentalRansacRejector(fp), {}, cam, tp);
-      r = run(t, ds, cfg, frames, reanchor);
+      r = run(t, ds, cfg, frames, opt);
     } else {
       tp.equalize = false;
       raft::VideoOptions vo;
@@ -141,7 +146,7 @@ int main(int argc, char** argv) {
       vo.iters = 6;
       frontend::FeatureTracker<flow::RaftFlow<raft::RaftSmall>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
           flow::RaftFlow<raft::RaftSmall>(ROFT_SOURCE_DIR "/weights/raft-small.safetensors", vo), {}, {}, cam, tp);
-      r = run(t, ds, cfg, frames, reanchor);
+      r = run(t, ds, cfg, frames, opt);
     }
     for (const auto& e : r.events) {
       const char* kind[] = {"init failed", "initialized", "reset", "frame dropped"};

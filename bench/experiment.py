@@ -292,6 +292,9 @@ def report(args):
     if findings.exists():  # the hand-written reading of the numbers below, kept beside the report
         L.append(findings.read_text().rstrip() + "\n")
     L.append("## Table 1: mean RPE [m] / ATE RMSE [m] (Sim3 scale), resets\n")
+    if len(seeds_done) > 1:
+        L.append("Means over the seeds that ran; in brackets the ATE RMSE of each seed that did not fail, in seed "
+                 "order. The last column is the ratio of the mean ATEs.\n")
     head = "| sequence | preset | " + " | ".join(LABELS[t] for t in args.trackers) + " | ATE KLT / RAFT |"
     L.append(head)
     L.append("|" + "---|" * (3 + len(args.trackers)))
@@ -303,6 +306,8 @@ def report(args):
                 cells.append("not run")
                 continue
             c = f"{fmt(b['rpe'], '.4f')} / {fmt(b['ate'], '.3f')} ({fmt(b['scale'], '.3f')})"
+            if len(b["ate_all"]) > 1:  # the ATE of each seed, in seed order
+                c += " [" + " / ".join(f"{a:.3f}" for a in b["ate_all"]) + "]"
             if b["resets"]:
                 c += f", {b['resets']} reset(s)"
             if b["failed"]:

@@ -3,7 +3,7 @@
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
 //            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop] [--features]
-//            [--reanchor depth|point]
+//            [--reanchor depth|point] [--init-frames window|all]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
@@ -14,6 +14,8 @@
 // addition to the paper's tracker; default off). --features: also write every frame's feature message.
 // --reanchor: what a feature keeps when its anchor frame is marginalized (estimator::FeatureManagerOptions::
 // reanchor): its depth on the next frame's ray (VINS-Mono, the default) or its estimated point.
+// --init-frames: the frames the initialization's visual-inertial alignment runs over
+// (estimator::EstimatorParams::init_all_frames): the window's (default) or all since its oldest (VINS-Mono).
 //
 // The stream is replayed as a robot would see it: IMU samples and images merged by timestamp (the
 // IMU up to an image's time first), fed to pipeline::Odometry.
@@ -65,6 +67,7 @@ namespace {
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
     "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop] [--features]\n"
+    "                [--reanchor depth|point] [--init-frames window|all]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
     "  --config FILE     VINS-Mono / VINS-Fusion YAML (default " ROFT_DEFAULT_CONFIG ")\n"
@@ -77,7 +80,8 @@ const char* kUsage =
     "                    drop: a point whose refinement fails (in the image, textured) is lost\n"
     "  --features        also write DIR/features.csv (every frame's feature message)\n"
     "  --reanchor R      depth (default, VINS-Mono) or point: what a feature keeps when its anchor frame\n"
-    "                    is marginalized (docs/estimator.md)\n";
+    "                    is marginalized (docs/estimator.md)\n"
+    "  --init-frames F   window (default) or all (VINS-Mono): the frames the initialization aligns\n";
 
 struct Options {
   std::string dataset = ROFT_DEFAULT_DATASET, config = ROFT_DEFAULT_CONFIG, tracker = "raft", out = "roft_vio_out";
@@ -88,6 +92,7 @@ struct Options {
   int iters = 6;
   bool refine = false, refine_drop = false, features = false;
   estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
+  bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
 };
 
 /// The tracker, with each frame's feature message optionally appended to a CSV (roft_track's format).
@@ -113,6 +118,7 @@ template <class Tracker>
 Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, const Options& o) {
   estimator::EstimatorParams params = estimator::EstimatorParams::from_config(cfg);
   params.features.reanchor = o.reanchor;
+  params.init_all_frames = o.init_all_frames;
   estimator::SlidingWindow<10> est(params);
   pipeline::OdometryParams op;
   op.publish_hz = o.publish_hz >= 0 ? o.publish_hz : cfg.freq;
@@ -217,10 +223,8 @@ int main(int argc, char** argv) {
       return 0;
     } else if (s == "--dataset") o.dataset = value();
     else if (s == "--config") o.config = value();
-    else if (s == "--tracker") {
-      o.tracker = value();
-      if (o.tracker != "raft" && o.tracker != "klt") cli.usage_error("--tracker expects raft or klt, got '" + o.tracker + "'");
-    } else if (s == "--out") o.out = value();
+    else if (s == "--tracker") o.tracker = cli.choice<std::string>(s, value(), {{"raft", "raft"}, {"klt", "klt"}});
+    else if (s == "--out") o.out = value();
     else if (s == "--frames") o.frames = cli.integer(s, value(), 1);
     else if (s == "--publish-hz") o.publish_hz = cli.number<double>(s, value(), 0.0, 1000.0, "a rate in Hz in [0, 1000]");
     else if (s == "--scale") o.scale = cli.number<float>(s, value(), 0.05f, 4.0f, "a scale in [0.05, 4]");
@@ -233,11 +237,9 @@ int main(int argc, char** argv) {
     }
     else if (s == "--features") o.features = true;
     else if (s == "--reanchor") {
-      const std::string v = value();
-      if (v != "depth" && v != "point") cli.usage_error("--reanchor expects depth or point, got '" + v + "'");
-      o.reanchor = v == "point" ? estimator::FeatureManagerOptions::Reanchor::KeepPoint
-                                : estimator::FeatureManagerOptions::Reanchor::KeepDepth;
-    }
+      using R = estimator::FeatureManagerOptions::Reanchor;
+      o.reanchor = cli.choice<R>(s, value(), {{"depth", R::KeepDepth}, {"point", R::KeepPoint}});
+    } else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
   }
   try {

@@ -207,6 +207,8 @@ if(TARGET roft_vio)
   set_tests_properties(examples.roft_vio.bad_tracker PROPERTIES PASS_REGULAR_EXPRESSION "--tracker expects raft or klt, got 'orb'.*rc=2")
   add_test(NAME examples.roft_vio.bad_reanchor COMMAND sh -c "$<TARGET_FILE:roft_vio> --reanchor anchor; echo rc=$?")
   set_tests_properties(examples.roft_vio.bad_reanchor PROPERTIES PASS_REGULAR_EXPRESSION "--reanchor expects depth or point, got 'anchor'.*rc=2")
+  add_test(NAME examples.roft_vio.bad_init_frames COMMAND sh -c "$<TARGET_FILE:roft_vio> --init-frames some; echo rc=$?")
+  set_tests_properties(examples.roft_vio.bad_init_frames PROPERTIES PASS_REGULAR_EXPRESSION "--init-frames expects window or all, got 'some'.*rc=2")
   add_test(NAME examples.roft_vio.no_imu
            COMMAND sh -c "rm -rf '${_vout}_noimu' && mkdir -p '${_vout}_noimu/mav0' && ln -s '${_mh01}/mav0/cam0' '${_vout}_noimu/mav0/cam0' && $<TARGET_FILE:roft_vio> --dataset '${_vout}_noimu' --out '${_vout}_noimu/out'; echo rc=$?")
   set_tests_properties(examples.roft_vio.no_imu PROPERTIES PASS_REGULAR_EXPRESSION "imu0/data.csv: missing \\(imu0 is mandatory\\).*rc=1")

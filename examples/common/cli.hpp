@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <initializer_list>
 #include <iostream>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 namespace roft::examples {
 
@@ -36,6 +38,20 @@ class Cli {
   /// An integer >= lo.
   int integer(const std::string& opt, const std::string& v, int lo) const {
     return number<int>(opt, v, lo, 1 << 30, ("an integer >= " + std::to_string(lo)).c_str());
+  }
+
+  /// The value named `v` among `names` ({{"point", A}, {"depth", B}}), or a usage error listing them
+  /// ("--opt expects point or depth, got 'v'").
+  template <class T>
+  T choice(const std::string& opt, const std::string& v, std::initializer_list<std::pair<const char*, T>> names) const {
+    std::string list;
+    std::size_t i = 0;
+    for (const auto& [name, value] : names) {
+      if (v == name) return value;
+      list += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + std::string(name);
+      ++i;
+    }
+    usage_error(opt + " expects " + list + ", got '" + v + "'");
   }
 
   bool onoff(const std::string& opt, const std::string& v) const {

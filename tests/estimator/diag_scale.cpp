@@ -2,7 +2,9 @@
 // MH_05 synthetic sequence of test_sliding_window.cpp and prints ATE and the Sim3 scale.
 // Parameters from the environment: SEED (22), DUR (60), PX (1.0), IMU (1: EuRoC noise, 0: perfect),
 // NOB0 (1: no initial IMU biases), MODE (window | batch | windows), HUBER (1), KALIBR (IMU weighting, 0),
-// ITERS (8), KFP (keyframe parallax, 10), FALLBACK (init depth, 1), MARG (1).
+// ITERS (8), KFP (keyframe parallax, 10), FALLBACK (init depth, 1), MARG (1), ALLF (init_all_frames, 1).
+// MODE=init: the first initialization only, seeds SEED..SEED1,
+// STRIDE (every n-th frame); DUR 8 by default.
 //   window: the SlidingWindow over the run; ATE, Sim3 scale (est/truth, also per quarter) of the newest
 //     states and of the oldest (smoothed) ones, and per 5 s the window's log-scale vs its features' depth bias.
 //   batch: every frame B0..B1 s (STRIDE: every n-th), every track (MAXLEN: split into chunks), IMU factors
@@ -92,6 +94,7 @@ EstimatorParams params_for(const Sim& s) {
   p.keyframe_parallax = envd("KFP", 10.0);
   p.features.fallback_to_init_depth = envd("FALLBACK", 1) != 0;
   p.marginalize = envd("MARG", 1) != 0;
+  p.init_all_frames = envd("ALLF", 1) != 0;
   return p;
 }
 
@@ -413,9 +416,51 @@ void window(const Sim& s) {
   report("window", pe, pt);
 }
 
+/// MODE=init: the first initialization only (ALLF: EstimatorParams::init_all_frames, 1), seeds SEED..SEED1:
+/// the alignment's scale error (Sim3 of its body positions onto the truth) and gravity error (body frame 0).
+void init_only(unsigned seed0, unsigned seed1, double dur) {
+  for (unsigned seed = seed0; seed <= seed1; ++seed) {
+    const Sim s = make_mh05(dur, seed, envd("PX", 1.0), envd("IMU", 1) != 0);
+    SlidingWindow<10> est(params_for(s));
+    std::size_t next = 0, i = 0;
+    const std::size_t stride = static_cast<std::size_t>(envd("STRIDE", 1));  // 2: 10 Hz frames
+    for (const auto& fr : s.frames) {
+      if (i++ % stride != 0) continue;
+      while (next < s.imu.size() && (next == 0 || s.imu[next - 1].t_ns < fr.timestamp_ns + 25'000'000))
+        est.add_imu(s.imu[next++]);
+      est.add_frame(fr);
+      if (est.initialized()) break;
+    }
+    if (!est.initialized()) {
+      std::printf("seed %u: not initialized\n", seed);
+      continue;
+    }
+    const AlignmentResult& ar = est.last_alignment();
+    const auto& t = est.last_alignment_frames();
+    const imu::State t0 = s.motion(1e-9 * static_cast<double>(t[0]));
+    const Eigen::Vector3d g_b0 = (ar.q_l_b[0].conjugate() * ar.g_l).normalized();
+    const Eigen::Vector3d g_b0_true = t0.q_w_b.conjugate() * Eigen::Vector3d(0, 0, -1);
+    const double g_deg = std::acos(std::clamp(g_b0.dot(g_b0_true), -1.0, 1.0)) * 180.0 / M_PI;
+    std::vector<Eigen::Vector3d> pe, pt;
+    for (std::size_t k = 0; k < ar.p_l_b.size(); ++k) {
+      pe.push_back(ar.p_l_b[k]);
+      pt.push_back(s.motion(1e-9 * static_cast<double>(t[k])).p_w_b);
+    }
+    const double serr = align(pe, pt, true).s - 1.0;
+    std::printf("seed %u: init at %.2f s over %zu frames (%.2f s), scale %.4f (Sim3 %.2f %%), gravity %.3f deg, bg err %.4f rad/s\n",
+                seed, 1e-9 * static_cast<double>(t.back() - s.frames.front().timestamp_ns), t.size(),
+                1e-9 * static_cast<double>(t.back() - t[0]), ar.scale, 100 * serr, g_deg,
+                (ar.bg - truth_at(s, t[0]).bg).norm());
+  }
+}
+
 }  // namespace
 
 TEST_CASE("diag: scale") {
+  if (envs("MODE", "window") == "init") {
+    init_only(static_cast<unsigned>(envd("SEED", 21)), static_cast<unsigned>(envd("SEED1", envd("SEED", 21))), envd("DUR", 8));
+    return;
+  }
   const unsigned seed = static_cast<unsigned>(envd("SEED", 22));
   const double dur = envd("DUR", 60);
   const Sim s = make_mh05(dur, seed, envd("PX", 1.0), envd("IMU", 1) != 0);

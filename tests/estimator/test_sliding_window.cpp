@@ -263,7 +263,7 @@ struct Mh05 {
   roft::sim::Trajectory traj;
   Sim sim;
 };
-Mh05 make_mh05_sim(double duration, unsigned seed) {
+Mh05 make_mh05_sim(double duration, unsigned seed, double pixel_noise = 1.0) {
   const std::string csv = roft::test::data_dir() + "/estimator/MH_05_gt_61s_40hz.csv";
   const std::vector<roft::GroundTruthState> gt = roft::io::read_euroc_groundtruth_csv(csv);
   Mh05 m;
@@ -292,7 +292,7 @@ Mh05 make_mh05_sim(double duration, unsigned seed) {
   };
   SimOptions o;
   o.duration = duration;
-  o.pixel_noise = 1.0;
+  o.pixel_noise = pixel_noise;
   o.imu_noise = true;
   o.seed = seed;
   o.max_features = 150;
@@ -336,5 +336,94 @@ TEST_CASE("sliding window: 60 s of EuRoC MH_05's motion, 1 px features, EuRoC IM
       CHECK(mt.ate < (keep_point ? 0.1 : 0.2));
       CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
     }
+  }
+}
+
+/// Runs frames until the first initialization; false if none.
+bool run_until_initialized(SlidingWindow<10>& est, const Sim& s) {
+  std::size_t next = 0;
+  for (const auto& fr : s.frames) {
+    while (next < s.imu.size() && (next == 0 || s.imu[next - 1].t_ns < fr.timestamp_ns)) est.add_imu(s.imu[next++]);
+    est.add_frame(fr);
+    if (est.initialized()) return true;
+  }
+  return false;
+}
+
+struct InitQuality {
+  double scale_err = 0;    // Sim3 scale of the aligned body positions onto the truth, minus 1
+  double shape_rmse = 0;   // m, the RMSE left after that Sim3 alignment
+  double gravity_deg = 0;  // gravity direction in body frame 0 vs the truth
+};
+
+InitQuality init_quality(const SlidingWindow<10>& est, const Sim& s) {
+  const AlignmentResult& ar = est.last_alignment();
+  const auto& t = est.last_alignment_frames();
+  REQUIRE(ar.p_l_b.size() == t.size());
+  std::vector<Eigen::Vector3d> pe, pt;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    pe.push_back(ar.p_l_b[k]);
+    pt.push_back(s.motion(1e-9 * static_cast<double>(t[k])).p_w_b);
+  }
+  const Alignment a = align(pe, pt, true);
+  const Eigen::Vector3d g_b0 = (ar.q_l_b[0].conjugate() * ar.g_l).normalized();
+  const Eigen::Vector3d g_b0_true = s.motion(1e-9 * static_cast<double>(t[0])).q_w_b.conjugate() * Eigen::Vector3d(0, 0, -1);
+  return {a.s - 1.0, a.rmse, std::acos(std::clamp(g_b0.dot(g_b0_true), -1.0, 1.0)) * 180.0 / M_PI};
+}
+
+// VINS-Mono aligns over all_image_frame: every frame since the window's oldest, the non-keyframes
+// localized by PnP (EstimatorParams::init_all_frames). With noise-free pixels (EuRoC IMU noise and
+// biases) the PnP poses are exact up to the SfM's scale, so both variants must agree, and the aligned
+// set must be every input frame from the window's oldest to the newest. Measured (seed 21, 8 s):
+// 58 frames vs 11; scale error -3.34 % vs -3.89 % (the IMU's noise and the accelerometer bias the
+// alignment ignores), gravity 0.825 vs 0.824 deg (the same bias), shape RMSE < 0.1 mm; capped at 16
+// frames: -4.33 %, 0.825 deg. (With 1 px noise the PnP poses of frames
+// 50 ms apart dilute the scale: MH_05 60 s seeds 21-26 +8.4/+9.8/+13.5/+0.7/+16.0/+4.3 % vs the window's
+// -5.3/+1.9/+0.8/-2.6/+1.1/-1.3 %, docs/estimator.md; which is why the window is the default.)
+TEST_CASE("sliding window: initialization over all frames (VINS-Mono's all_image_frame) against the window's") {
+  const Mh05 m = make_mh05_sim(8.0, 21, 0.0);
+  const Sim& s = m.sim;
+  EstimatorParams p = params_for(s);
+  p.init_all_frames = false;
+  SlidingWindow<10> window_only(p);
+  p.init_all_frames = true;
+  SlidingWindow<10> all_frames(p);
+  REQUIRE(run_until_initialized(window_only, s));
+  REQUIRE(run_until_initialized(all_frames, s));
+  const InitQuality qw = init_quality(window_only, s), qa = init_quality(all_frames, s);
+  const auto& t = all_frames.last_alignment_frames();
+  std::printf("[init frames] window: %zu frames, scale %+.2f %%, shape %.2e m, gravity %.3f deg; all frames: %zu frames, "
+              "scale %+.2f %%, shape %.2e m, gravity %.3f deg\n", window_only.last_alignment_frames().size(),
+              100 * qw.scale_err, qw.shape_rmse, qw.gravity_deg, t.size(), 100 * qa.scale_err, qa.shape_rmse, qa.gravity_deg);
+  CHECK(window_only.last_alignment_frames().size() == 11);
+  // Every input frame from the window's oldest to the newest, in order, none left out.
+  std::size_t first = 0;
+  while (first < s.frames.size() && s.frames[first].timestamp_ns != t.front()) ++first;
+  REQUIRE(first + t.size() <= s.frames.size());
+  for (std::size_t k = 0; k < t.size(); ++k) CHECK(t[k] == s.frames[first + k].timestamp_ns);
+  CHECK(t.size() > 20);  // MH_05's slow start: most frames are not keyframes
+  CHECK(t.front() == window_only.last_alignment_frames().front());
+  // PnP poses exact: the aligned shape is as good as the window's.
+  CHECK(qa.shape_rmse < 0.001);
+  CHECK(std::abs(qa.scale_err - qw.scale_err) < 0.01);
+  CHECK(std::abs(qa.gravity_deg - qw.gravity_deg) < 0.1);
+  CHECK(std::abs(qa.scale_err) < 0.05);
+  CHECK(qa.gravity_deg < 1.0);
+
+  SUBCASE("max_init_frames bounds the set: the oldest frames outside the window are merged") {
+    p.max_init_frames = 16;
+    SlidingWindow<10> capped(p);
+    REQUIRE(run_until_initialized(capped, s));
+    const InitQuality qc = init_quality(capped, s);
+    std::printf("[init frames, at most 16] %zu frames, scale %+.2f %%, gravity %.3f deg\n",
+                capped.last_alignment_frames().size(), 100 * qc.scale_err, qc.gravity_deg);
+    CHECK(capped.last_alignment_frames().size() <= 16);
+    CHECK(capped.last_alignment_frames().size() >= 11);
+    CHECK(std::abs(qc.scale_err - qw.scale_err) < 0.01);
+    CHECK(std::abs(qc.gravity_deg - qw.gravity_deg) < 0.1);
+  }
+  SUBCASE("max_init_frames below the window is an error") {
+    p.max_init_frames = 10;
+    CHECK_THROWS_WITH_AS(SlidingWindow<10>{p}, doctest::Contains("max_init_frames"), roft::Error);
   }
 }

@@ -51,7 +51,7 @@ struct RunResult {
   std::vector<SolveStats> stats;   // last_solve() after each solve
   std::vector<double> td;          // td() after each solve
   std::vector<double> td_added;    // td() when the frame was added (the state lives at stamp + this)
-  std::array<std::int64_t, kN + 1> init_frames{};  // the stamps of the (first) initialization window
+  std::vector<std::int64_t> init_frames;  // the stamps of the frames the (first) initialization aligned
   bool initialized = false;
 };
 

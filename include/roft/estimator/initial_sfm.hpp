@@ -12,6 +12,8 @@
 //      then a Ceres bundle adjustment of every pose and point (reprojection on the normalized
 //      plane, frame l fixed, the newest frame's position fixed: the gauge and the scale).
 // The result is up to scale, in frame l's camera coordinates: T_l_ck for each frame k.
+//   3. localize_frame(): a frame outside the window (VINS-Mono's non-keyframes of all_image_frame) by
+//      PnP against the triangulated points.
 // Each failure says why (too little parallax, PnP with too few points, BA did not converge).
 #pragma once
 
@@ -26,6 +28,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "roft/core/error.hpp"
@@ -47,6 +50,7 @@ struct SfmParams {
   double ransac_px = 0.3;        ///< five-point RANSAC threshold
   int min_inliers = 12;          ///< after RANSAC (VINS-Mono: 12)
   int min_pnp_points = 15;       ///< VINS-Mono: 15
+  int min_localize_points = 6;   ///< localize_frame(): PnP of a frame outside the window (VINS-Mono: 6)
   int ba_iterations = 50;
 };
 
@@ -277,6 +281,60 @@ inline SfmResult global_sfm(std::vector<SfmFeature>& features, int n_frames, con
   }
   res.ok = true;
   return res;
+}
+
+/// A camera pose in frame l: orientation and position (up to the SfM's scale).
+struct CameraPoseL {
+  Eigen::Quaterniond q_l_c = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d p_l_c = Eigen::Vector3d::Zero();
+};
+
+/// Localizes a frame that took no part in global_sfm() (VINS-Mono's initialStructure for the frames of
+/// all_image_frame that are not keyframes): PnP (cv::solvePnP, iterative, from `guess`) of its
+/// observations `obs` (feature id -> normalized point) against the triangulated `features`. nullopt
+/// with the reason in *why when fewer than p.min_localize_points are triangulated or PnP fails.
+inline std::optional<CameraPoseL> localize_frame(const std::vector<SfmFeature>& features,
+                                                 const std::vector<std::pair<int, Eigen::Vector2d>>& obs,
+                                                 const CameraPoseL& guess, const SfmParams& p = {},
+                                                 std::string* why = nullptr) {
+  std::map<int, const SfmFeature*> by_id;
+  for (const auto& f : features)
+    if (f.triangulated) by_id[f.id] = &f;
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  for (const auto& [id, x] : obs) {
+    const auto it = by_id.find(id);
+    if (it == by_id.end()) continue;
+    const Eigen::Vector3d& X = it->second->p_l;
+    obj.emplace_back(X.x(), X.y(), X.z());
+    img.emplace_back(x.x(), x.y());
+  }
+  if (static_cast<int>(obj.size()) < p.min_localize_points) {
+    if (why) *why = "only " + std::to_string(obj.size()) + " triangulated points (" + std::to_string(p.min_localize_points) +
+                    " needed)";
+    return std::nullopt;
+  }
+  const Eigen::Matrix3d R_c_l0 = guess.q_l_c.toRotationMatrix().transpose();
+  const Eigen::Vector3d t_c_l0 = -R_c_l0 * guess.p_l_c;
+  cv::Mat rvec, tvec, Rcv;
+  cv::eigen2cv(R_c_l0, Rcv);
+  cv::Rodrigues(Rcv, rvec);
+  cv::eigen2cv(t_c_l0, tvec);
+  const cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
+  if (!cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, true)) {
+    if (why) *why = "PnP failed";
+    return std::nullopt;
+  }
+  cv::Rodrigues(rvec, Rcv);
+  Eigen::Matrix3d R_c_l;
+  Eigen::Vector3d t_c_l;
+  cv::cv2eigen(Rcv, R_c_l);
+  cv::cv2eigen(tvec, t_c_l);
+  if (!R_c_l.allFinite() || !t_c_l.allFinite()) {
+    if (why) *why = "PnP gave a non-finite pose";
+    return std::nullopt;
+  }
+  return CameraPoseL{Eigen::Quaterniond(R_c_l.transpose()).normalized(), -R_c_l.transpose() * t_c_l};
 }
 
 }  // namespace roft::estimator

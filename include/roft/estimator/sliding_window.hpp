@@ -19,7 +19,9 @@
 //   2. Features go to FeatureManager<N>; its parallax test decides the marginalization: keyframe →
 //      OLD (marginalize frame 0), otherwise SECOND_NEW (drop frame N - 1).
 //   3. Not initialized: when the window is full, try initialize() (SfM + visual-inertial
-//      alignment; Event Initialized or InitFailed with the reason) if the last attempt is
+//      alignment over the window's frames, or with init_all_frames over every frame since the
+//      window's oldest, kept in init_frames_ and localized by PnP; Event Initialized or InitFailed
+//      with the reason) if the last attempt is
 //      more than init_attempt_spacing_ns old (VINS-Mono: 0.1 s), then slide. Initialized: triangulate
 //      new features, optimize (Ceres), marginalize, detect failures (Event Reset, everything
 //      cleared, initialization starts again), slide, remove features with negative depth, and return
@@ -95,6 +97,17 @@ struct EstimatorParams {
   double max_imu_factor_dt = 10.0;    ///< s; longer preintegrations get no IMU factor
   bool marginalize = true;            ///< false: frames leave the window without a prior (a baseline for tests)
   std::int64_t init_attempt_spacing_ns = 100'000'000;  ///< the next initialization attempt only after more than this (VINS-Mono: 0.1 s)
+  /// true (VINS-Mono): the visual-inertial alignment runs over every frame since the window's oldest
+  /// (VINS-Mono's all_image_frame: the frames dropped from the window as non-keyframes are localized by
+  /// PnP against the SfM points); false (the default): over the N + 1 window frames only. Measured
+  /// (docs/estimator.md): the same ATE on real MH_01 and on the rendered sequences within a few %, but
+  /// with 1 px noise the scale from frames 50 ms apart is diluted (second differences of noisy PnP
+  /// positions against the IMU's accelerations): init scale errors +0.7..+16 % vs -5.3..+1.9 %.
+  bool init_all_frames = false;
+  /// At most this many frames kept for the initialization (init_all_frames): beyond, the oldest frame
+  /// outside the window is merged into the next (its preintegration appended), so that a long standstill
+  /// before the initialization does not grow the set without bound (VINS-Mono's does).
+  int max_init_frames = 200;
   SfmParams sfm;
   AlignmentParams alignment;
   FeatureManagerOptions features;     ///< focal_length / keyframe_parallax are taken from above
@@ -163,6 +176,7 @@ class SlidingWindow {
     require(params_.T_b_c.matrix().allFinite(), "SlidingWindow: T_b_c is not finite");
     require(params_.max_num_iterations > 0 && params_.max_solver_time > 0,
             "SlidingWindow: max_num_iterations and max_solver_time must be > 0");
+    require(params_.max_init_frames >= N + 1, "SlidingWindow: max_init_frames must be >= N + 1");
     clear_state();
   }
   SlidingWindow(const SlidingWindow&) = delete;
@@ -206,6 +220,7 @@ class SlidingWindow {
       return std::nullopt;
     }
     marginalize_old_ = keyframe;
+    if (!initialized_ && params_.init_all_frames) add_init_frame(frame, k);
 
     if (!initialized_) {
       if (k < N) {
@@ -264,10 +279,11 @@ class SlidingWindow {
   }
   double td() const { return td_[0]; }
   /// The last successful initialization: gravity in the SfM frame l, scale, gyroscope bias, and the
-  /// body poses and velocities in l of the window frames, whose timestamps (ns) are
-  /// last_alignment_frames() (index k of q_l_b / p_l_b / v_l is frame k).
+  /// body poses and velocities in l of the frames it aligned (EstimatorParams::init_all_frames: every
+  /// frame since the window's oldest, else the window's), whose timestamps (ns) are
+  /// last_alignment_frames() (index k of q_l_b / p_l_b / v_l is its frame k).
   const AlignmentResult& last_alignment() const { return alignment_; }
-  const std::array<std::int64_t, N + 1>& last_alignment_frames() const { return alignment_t_ns_; }
+  const std::vector<std::int64_t>& last_alignment_frames() const { return alignment_t_ns_; }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -334,6 +350,40 @@ class SlidingWindow {
   }
 
   // ---- initialization ------------------------------------------------------------------------
+  /// A frame kept for the initialization (init_all_frames): its normalized points and the
+  /// preintegration from the previous kept frame (none for the first after a reset).
+  struct InitFrame {
+    std::int64_t t_ns = 0;
+    std::vector<std::pair<int, Eigen::Vector2d>> points;
+    std::optional<ImuPreintegration> pre;
+  };
+
+  /// Appends window frame k (just added) to init_frames_; beyond max_init_frames the oldest frame
+  /// outside the window is merged into its successor.
+  void add_init_frame(const frontend::FeatureFrame& frame, int k) {
+    InitFrame f;
+    f.t_ns = frame.timestamp_ns;
+    f.points.reserve(frame.features.size());
+    for (const auto& o : frame.features) f.points.emplace_back(o.id, o.xyz1.template head<2>());
+    if (k > 0 && !init_frames_.empty()) f.pre = pre_[k];
+    init_frames_.push_back(std::move(f));
+    if (static_cast<int>(init_frames_.size()) <= params_.max_init_frames) return;
+    int w = 0;
+    for (std::size_t i = 0; i + 1 < init_frames_.size(); ++i) {
+      while (w < k && t_ns_[w] < init_frames_[i].t_ns) ++w;
+      if (t_ns_[w] == init_frames_[i].t_ns) continue;  // a window frame
+      // Frame i is outside the window (so i > 0: frame 0 of the window is init_frames_[0]).
+      InitFrame& next = init_frames_[i + 1];
+      if (init_frames_[i].pre && next.pre) {
+        ImuPreintegration merged = *init_frames_[i].pre;
+        for (const auto& s : next.pre->samples()) merged.push_back(s.dt, s.acc, s.gyr);
+        next.pre = std::move(merged);
+      }
+      init_frames_.erase(init_frames_.begin() + static_cast<std::ptrdiff_t>(i));
+      return;
+    }
+  }
+
   bool initialize(std::int64_t t) {
     std::vector<SfmFeature> sfm;
     for (const auto& [id, tr] : features_.tracks()) {
@@ -357,11 +407,47 @@ class SlidingWindow {
       return fail(std::string("sfm: ") + e.what());
     }
     if (!sr.ok) return fail("sfm: " + sr.why);
+    // The frames to align: the window's, or (init_all_frames) every frame since the window's oldest,
+    // those outside the window localized by PnP. window_index[k]: window frame k's index among them.
+    std::vector<Eigen::Quaterniond> q_l_c;
+    std::vector<Eigen::Vector3d> p_l_c;
     std::vector<ImuPreintegration> pre;
-    for (int k = 1; k <= N; ++k) pre.push_back(*pre_[k]);
+    std::vector<std::int64_t> frame_t;
+    std::array<std::size_t, N + 1> window_index{};
+    if (!params_.init_all_frames) {
+      q_l_c = sr.q_l_c;
+      p_l_c = sr.p_l_c;
+      for (int k = 1; k <= N; ++k) pre.push_back(*pre_[k]);
+      for (int k = 0; k <= N; ++k) window_index[static_cast<std::size_t>(k)] = static_cast<std::size_t>(k), frame_t.push_back(t_ns_[k]);
+    } else {
+      if (init_frames_.empty() || init_frames_.front().t_ns != t_ns_[0] || init_frames_.back().t_ns != t_ns_[N])
+        return fail("internal: the initialization frames do not span the window");
+      int w = 0;
+      for (std::size_t i = 0; i < init_frames_.size(); ++i) {
+        const InitFrame& f = init_frames_[i];
+        while (w < N && t_ns_[w] < f.t_ns) ++w;  // the first window frame at or after f
+        if (t_ns_[w] == f.t_ns) {
+          window_index[static_cast<std::size_t>(w)] = i;
+          q_l_c.push_back(sr.q_l_c[static_cast<std::size_t>(w)]);
+          p_l_c.push_back(sr.p_l_c[static_cast<std::size_t>(w)]);
+        } else {
+          std::string lw;
+          const std::optional<CameraPoseL> c = localize_frame(
+              sfm, f.points, {sr.q_l_c[static_cast<std::size_t>(w)], sr.p_l_c[static_cast<std::size_t>(w)]}, params_.sfm, &lw);
+          if (!c) return fail("sfm: the frame at " + std::to_string(f.t_ns) + " ns outside the window: " + lw);
+          q_l_c.push_back(c->q_l_c);
+          p_l_c.push_back(c->p_l_c);
+        }
+        if (i > 0) {
+          if (!f.pre) return fail("internal: an initialization frame has no preintegration");
+          pre.push_back(*f.pre);
+        }
+        frame_t.push_back(f.t_ns);
+      }
+    }
     AlignmentResult ar;
     try {
-      ar = visual_inertial_alignment(sr.q_l_c, sr.p_l_c, pre, params_.T_b_c, params_.g_norm, params_.alignment);
+      ar = visual_inertial_alignment(q_l_c, p_l_c, pre, params_.T_b_c, params_.g_norm, params_.alignment);
     } catch (const std::exception& e) {
       return fail(std::string("alignment: ") + e.what());
     }
@@ -374,21 +460,27 @@ class SlidingWindow {
     R_w_l = Eigen::AngleAxisd(-std::atan2(R0(1, 0), R0(0, 0)), Eigen::Vector3d::UnitZ()).toRotationMatrix() * R_w_l;
     const Eigen::Quaterniond q_w_l(R_w_l);
     for (int k = 0; k <= N; ++k) {
-      mv3(pose_[k]) = R_w_l * ar.p_l_b[static_cast<std::size_t>(k)];
-      mq(pose_[k] + 3) = (q_w_l * ar.q_l_b[static_cast<std::size_t>(k)]).normalized();
-      mv3(sb_[k]) = R_w_l * ar.v_l[static_cast<std::size_t>(k)];
+      const std::size_t i = window_index[static_cast<std::size_t>(k)];
+      mv3(pose_[k]) = R_w_l * ar.p_l_b[i];
+      mq(pose_[k] + 3) = (q_w_l * ar.q_l_b[i]).normalized();
+      mv3(sb_[k]) = R_w_l * ar.v_l[i];
       mv3(sb_[k] + 3).setZero();
       mv3(sb_[k] + 6) = ar.bg;
     }
-    for (int k = 1; k <= N; ++k) pre_[k] = pre[static_cast<std::size_t>(k - 1)];  // repropagated with (0, bg)
+    if (!params_.init_all_frames) {
+      for (int k = 1; k <= N; ++k) pre_[k] = pre[static_cast<std::size_t>(k - 1)];  // repropagated with (0, bg)
+    } else {
+      for (int k = 1; k <= N; ++k) pre_[k]->repropagate(Eigen::Vector3d::Zero(), ar.bg);
+    }
+    init_frames_.clear();
     // Features: all depths from the metric poses.
     std::vector<int> ids;
     for (const auto& [id, tr] : features_.tracks()) ids.push_back(id);
     for (int id : ids) features_.set_depth(id, -1, DepthStatus::None);
     const TriangulationStats ts = triangulate_all(true);
     alignment_ = ar;
-    alignment_t_ns_ = t_ns_;
-    init_summary_ = "scale " + std::to_string(ar.scale) + ", bg (" + std::to_string(ar.bg.x()) + ", " +
+    alignment_t_ns_ = frame_t;
+    init_summary_ = "scale " + std::to_string(ar.scale) + " over " + std::to_string(frame_t.size()) + " frames, bg (" + std::to_string(ar.bg.x()) + ", " +
                     std::to_string(ar.bg.y()) + ", " + std::to_string(ar.bg.z()) + ") rad/s, " +
                     std::to_string(ts.triangulated) + " features triangulated, " + std::to_string(ts.default_depth) +
                     " at the default depth";
@@ -659,6 +751,7 @@ class SlidingWindow {
     has_init_attempt_ = false;
     marginalize_old_ = true;
     features_.clear();
+    init_frames_.clear();
     prior_.reset();
     prior_blocks_.clear();
     for (int k = 0; k <= N; ++k) {
@@ -701,6 +794,7 @@ class SlidingWindow {
         pre_[k] = pre_[k + 1];
       }
       pre_[N].reset();  // frame N keeps a copy of its state: the base of the next propagation
+      while (!init_frames_.empty() && init_frames_.front().t_ns < t_ns_[0]) init_frames_.pop_front();
     } else {
       if (pre_[N] && pre_[N - 1]) {
         for (const auto& s : pre_[N]->samples()) pre_[N - 1]->push_back(s.dt, s.acc, s.gyr);
@@ -738,7 +832,8 @@ class SlidingWindow {
   Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero();
   Eigen::Quaterniond last_q_ = Eigen::Quaterniond::Identity();
   AlignmentResult alignment_;
-  std::array<std::int64_t, N + 1> alignment_t_ns_{};
+  std::vector<std::int64_t> alignment_t_ns_;
+  std::deque<InitFrame> init_frames_;  // init_all_frames: every frame since the window's oldest, until initialized
   std::string init_summary_;
   std::vector<Event> events_;
   SolveStats stats_;
