@@ -5,7 +5,7 @@
         [--duration 20] [--sequences MH_05_difficult,V1_03_difficult,V2_03_difficult]
         [--presets normal,textureless,lighting,dark,aggressive] [--trackers raft,raft-refined,klt]
         [--report docs/results.md] [--figures docs/results] [--report-only]
-        [--umavi dark,lighting,textureless] [--umavi-duration 30] [--umavi-seeds 1] [--jobs N]
+        [--umavi dark,lighting,textureless] [--umavi-duration 20] [--umavi-seeds 1,2] [--jobs N]
         [--reanchor depth|point] [--runs sim_data/exp_runs_REANCHOR]
 
 For every seed, trajectory and preset it renders the sequence if it is missing (roft_simulate
@@ -384,8 +384,8 @@ def main():
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--jobs", type=int, default=1, help="sequences run at the same time (each single-threaded)")
     ap.add_argument("--umavi", default="dark,lighting,textureless", help="UMA-VI presets ('' for none)")
-    ap.add_argument("--umavi-duration", default="30")
-    ap.add_argument("--umavi-seeds", default="1")
+    ap.add_argument("--umavi-duration", default="20")
+    ap.add_argument("--umavi-seeds", default="1,2")
     args = ap.parse_args()
     if args.runs is None:
         args.runs = str(ROOT / "sim_data" / f"exp_runs_{args.reanchor}")
