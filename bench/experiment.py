@@ -339,7 +339,9 @@ def report(args):
                      f"{fmt(mean([r['track_ms'] for r in rs]), '.0f')} |")
     L.append("")
     L.append("## Run time\n")
-    L.append(f"Tracking time per frame (mean over all runs, this machine, OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'all cores')}, "
+    env = Path(args.runs) / "run_env.json"  # the setting the runs had (written by the last run), else this process's
+    omp = json.loads(env.read_text()).get("OMP_NUM_THREADS") if env.exists() else os.environ.get("OMP_NUM_THREADS")
+    L.append(f"Tracking time per frame (mean over all runs, this machine, OMP_NUM_THREADS={omp or 'all cores'}, "
              "measured inside `roft_vio`, other jobs sharing the machine; "
              "the estimator's time per published frame is in each run's metrics.json):\n")
     for t in args.trackers:
@@ -407,6 +409,9 @@ def main():
     if args.jobs > 1:
         os.environ["OMP_NUM_THREADS"] = "1"
     if not args.report_only:
+        (Path(args.runs) / "run_env.json").write_text(json.dumps(
+            {"OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"), "jobs": args.jobs}) + "\n")
+
         def unit(seed, seq, preset):
             seq_dir = generate(args, seed, seq, preset)
             for t in args.trackers:

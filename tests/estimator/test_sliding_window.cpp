@@ -9,6 +9,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <random>
 
@@ -371,15 +372,26 @@ InitQuality init_quality(const SlidingWindow<10>& est, const Sim& s) {
   return {a.s - 1.0, a.rmse, std::acos(std::clamp(g_b0.dot(g_b0_true), -1.0, 1.0)) * 180.0 / M_PI};
 }
 
-// VINS-Mono aligns over all_image_frame: every frame since the window's oldest, the non-keyframes
-// localized by PnP (EstimatorParams::init_all_frames). With noise-free pixels (EuRoC IMU noise and
-// biases) the PnP poses are exact up to the SfM's scale, so both variants must agree, and the aligned
-// set must be every input frame from the window's oldest to the newest. Measured (seed 21, 8 s):
-// 58 frames vs 11; scale error -3.34 % vs -3.89 % (the IMU's noise and the accelerometer bias the
-// alignment ignores), gravity 0.825 vs 0.824 deg (the same bias), shape RMSE < 0.1 mm; capped at 16
-// frames: -4.33 %, 0.825 deg. (With 1 px noise the PnP poses of frames
-// 50 ms apart dilute the scale: MH_05 60 s seeds 21-26 +8.4/+9.8/+13.5/+0.7/+16.0/+4.3 % vs the window's
-// -5.3/+1.9/+0.8/-2.6/+1.1/-1.3 %, docs/estimator.md; which is why the window is the default.)
+/// RMSE (m) of window frames 0..N's positions after a Sim3 alignment onto the truth.
+double window_rmse(const SlidingWindow<10>& est, const Sim& s) {
+  std::vector<Eigen::Vector3d> pe, pt;
+  for (int k = 0; k <= 10; ++k) {
+    pe.push_back(est.state(k).p_w_b);
+    pt.push_back(s.motion(1e-9 * static_cast<double>(est.state(k).t_ns)).p_w_b);
+  }
+  return align(pe, pt, true).rmse;
+}
+
+// VINS-Mono aligns over all_image_frame: every frame after the last marginalized oldest one, the
+// non-keyframes localized by PnP (EstimatorParams::init_all_frames). With noise-free pixels (EuRoC IMU
+// noise and biases) the PnP poses are exact up to the SfM's scale, so both variants must agree, and
+// the aligned set must be every input frame over its span, the window's frames among them.
+// Measured (seed 21, 8 s): 58 frames vs 11; scale error -3.34 % vs -3.89 % (the IMU's noise and the
+// accelerometer bias the alignment ignores), gravity 0.825 vs 0.824 deg (the same bias), shape RMSE
+// 6e-6 vs 4e-6 m, window states after the first solve 1.2e-4 m both; capped at 16 frames: -4.33 %.
+// (With 1 px noise the PnP poses of frames 50 ms apart dilute the scale: MH_05 60 s seeds 21-26
+// +8.4/+9.8/+13.5/+0.7/+16.0/+4.3 % vs the window's -5.3/+1.9/+0.8/-2.6/+1.1/-1.3 %, docs/estimator.md;
+// which is why the window is the default.)
 TEST_CASE("sliding window: initialization over all frames (VINS-Mono's all_image_frame) against the window's") {
   const Mh05 m = make_mh05_sim(8.0, 21, 0.0);
   const Sim& s = m.sim;
@@ -390,40 +402,59 @@ TEST_CASE("sliding window: initialization over all frames (VINS-Mono's all_image
   SlidingWindow<10> all_frames(p);
   REQUIRE(run_until_initialized(window_only, s));
   REQUIRE(run_until_initialized(all_frames, s));
+  CHECK(count_events(window_only.events(), Event::Kind::Reset) == 0);
+  CHECK(count_events(all_frames.events(), Event::Kind::Reset) == 0);
   const InitQuality qw = init_quality(window_only, s), qa = init_quality(all_frames, s);
+  const auto& tw = window_only.last_alignment_frames();
   const auto& t = all_frames.last_alignment_frames();
-  std::printf("[init frames] window: %zu frames, scale %+.2f %%, shape %.2e m, gravity %.3f deg; all frames: %zu frames, "
-              "scale %+.2f %%, shape %.2e m, gravity %.3f deg\n", window_only.last_alignment_frames().size(),
-              100 * qw.scale_err, qw.shape_rmse, qw.gravity_deg, t.size(), 100 * qa.scale_err, qa.shape_rmse, qa.gravity_deg);
-  CHECK(window_only.last_alignment_frames().size() == 11);
-  // Every input frame from the window's oldest to the newest, in order, none left out.
+  const double rw = window_rmse(window_only, s), ra = window_rmse(all_frames, s);
+  std::printf("[init frames] window: %zu frames, scale %+.2f %%, shape %.2e m, gravity %.3f deg, window states %.2e m; "
+              "all frames: %zu frames, scale %+.2f %%, shape %.2e m, gravity %.3f deg, window states %.2e m\n", tw.size(),
+              100 * qw.scale_err, qw.shape_rmse, qw.gravity_deg, rw, t.size(), 100 * qa.scale_err, qa.shape_rmse,
+              qa.gravity_deg, ra);
+  CHECK(tw.size() == 11);
+  // The same windows until the initialization (the option changes nothing before it), the same attempt.
+  REQUIRE(t.back() == tw.back());
+  // Every input frame over the aligned span, in order, none left out; the window's frames among them.
   std::size_t first = 0;
   while (first < s.frames.size() && s.frames[first].timestamp_ns != t.front()) ++first;
   REQUIRE(first + t.size() <= s.frames.size());
   for (std::size_t k = 0; k < t.size(); ++k) CHECK(t[k] == s.frames[first + k].timestamp_ns);
+  for (const std::int64_t tk : tw) CHECK(std::find(t.begin(), t.end(), tk) != t.end());
+  CHECK(t.front() <= tw.front());
   CHECK(t.size() > 20);  // MH_05's slow start: most frames are not keyframes
-  CHECK(t.front() == window_only.last_alignment_frames().front());
   // PnP poses exact: the aligned shape is as good as the window's.
   CHECK(qa.shape_rmse < 0.001);
   CHECK(std::abs(qa.scale_err - qw.scale_err) < 0.01);
   CHECK(std::abs(qa.gravity_deg - qw.gravity_deg) < 0.1);
   CHECK(std::abs(qa.scale_err) < 0.05);
   CHECK(qa.gravity_deg < 1.0);
+  // The window's states (after the first solve) took the right frames of the alignment.
+  CHECK(ra < 0.01);
+  CHECK(ra < 2 * rw + 0.002);
 
-  SUBCASE("max_init_frames bounds the set: the oldest frames outside the window are merged") {
+  SUBCASE("max_init_frames bounds the set: frames outside the window are dropped or merged") {
     p.max_init_frames = 16;
     SlidingWindow<10> capped(p);
     REQUIRE(run_until_initialized(capped, s));
     const InitQuality qc = init_quality(capped, s);
-    std::printf("[init frames, at most 16] %zu frames, scale %+.2f %%, gravity %.3f deg\n",
-                capped.last_alignment_frames().size(), 100 * qc.scale_err, qc.gravity_deg);
-    CHECK(capped.last_alignment_frames().size() <= 16);
-    CHECK(capped.last_alignment_frames().size() >= 11);
+    const auto& tc = capped.last_alignment_frames();
+    std::printf("[init frames, at most 16] %zu frames, scale %+.2f %%, gravity %.3f deg, window states %.2e m\n", tc.size(),
+                100 * qc.scale_err, qc.gravity_deg, window_rmse(capped, s));
+    REQUIRE(tc.back() == tw.back());
+    CHECK(tc.size() == 16);
+    for (const std::int64_t tk : tc) CHECK(std::find(t.begin(), t.end(), tk) != t.end());
+    for (const std::int64_t tk : tw) CHECK(std::find(tc.begin(), tc.end(), tk) != tc.end());
     CHECK(std::abs(qc.scale_err - qw.scale_err) < 0.01);
     CHECK(std::abs(qc.gravity_deg - qw.gravity_deg) < 0.1);
+    CHECK(window_rmse(capped, s) < 0.01);
   }
-  SUBCASE("max_init_frames below the window is an error") {
-    p.max_init_frames = 10;
-    CHECK_THROWS_WITH_AS(SlidingWindow<10>{p}, doctest::Contains("max_init_frames"), roft::Error);
-  }
+}
+
+TEST_CASE("sliding window: max_init_frames below the window is an error") {
+  EstimatorParams p;
+  p.max_init_frames = 10;
+  CHECK_THROWS_WITH_AS(SlidingWindow<10>{p}, doctest::Contains("max_init_frames"), roft::Error);
+  p.max_init_frames = 11;
+  CHECK_NOTHROW(SlidingWindow<10>{p});
 }

@@ -20,7 +20,7 @@
 //      OLD (marginalize frame 0), otherwise SECOND_NEW (drop frame N - 1).
 //   3. Not initialized: when the window is full, try initialize() (SfM + visual-inertial
 //      alignment over the window's frames, or with init_all_frames over every frame since the
-//      window's oldest, kept in init_frames_ and localized by PnP; Event Initialized or InitFailed
+//      last marginalized oldest, kept in init_frames_ and localized by PnP; Event Initialized or InitFailed
 //      with the reason) if the last attempt is
 //      more than init_attempt_spacing_ns old (VINS-Mono: 0.1 s), then slide. Initialized: triangulate
 //      new features, optimize (Ceres), marginalize, detect failures (Event Reset, everything
@@ -97,16 +97,18 @@ struct EstimatorParams {
   double max_imu_factor_dt = 10.0;    ///< s; longer preintegrations get no IMU factor
   bool marginalize = true;            ///< false: frames leave the window without a prior (a baseline for tests)
   std::int64_t init_attempt_spacing_ns = 100'000'000;  ///< the next initialization attempt only after more than this (VINS-Mono: 0.1 s)
-  /// true (VINS-Mono): the visual-inertial alignment runs over every frame since the window's oldest
-  /// (VINS-Mono's all_image_frame: the frames dropped from the window as non-keyframes are localized by
-  /// PnP against the SfM points); false (the default): over the N + 1 window frames only. Measured
+  /// true (VINS-Mono): the visual-inertial alignment runs over every frame after the last marginalized
+  /// oldest frame (VINS-Mono's all_image_frame: the window's frames and those dropped from it as
+  /// non-keyframes, localized by PnP against the SfM points); false (the default): over the N + 1 window
+  /// frames only. Measured
   /// (docs/estimator.md): the same ATE on real MH_01 and on the rendered sequences within a few %, but
   /// with 1 px noise the scale from frames 50 ms apart is diluted (second differences of noisy PnP
   /// positions against the IMU's accelerations): init scale errors +0.7..+16 % vs -5.3..+1.9 %.
   bool init_all_frames = false;
   /// At most this many frames kept for the initialization (init_all_frames): beyond, the oldest frame
-  /// outside the window is merged into the next (its preintegration appended), so that a long standstill
-  /// before the initialization does not grow the set without bound (VINS-Mono's does).
+  /// outside the window is dropped if it is older than the window, else merged into the next (its
+  /// preintegration appended), so that a long standstill before the initialization does not grow the
+  /// set without bound (VINS-Mono's does).
   int max_init_frames = 200;
   SfmParams sfm;
   AlignmentParams alignment;
@@ -280,7 +282,7 @@ class SlidingWindow {
   double td() const { return td_[0]; }
   /// The last successful initialization: gravity in the SfM frame l, scale, gyroscope bias, and the
   /// body poses and velocities in l of the frames it aligned (EstimatorParams::init_all_frames: every
-  /// frame since the window's oldest, else the window's), whose timestamps (ns) are
+  /// frame after the last marginalized oldest, else the window's; the first at the origin), whose timestamps (ns) are
   /// last_alignment_frames() (index k of q_l_b / p_l_b / v_l is its frame k).
   const AlignmentResult& last_alignment() const { return alignment_; }
   const std::vector<std::int64_t>& last_alignment_frames() const { return alignment_t_ns_; }
@@ -359,12 +361,12 @@ class SlidingWindow {
   };
 
   /// Appends window frame k (just added) to init_frames_; beyond max_init_frames the oldest frame
-  /// outside the window is merged into its successor.
+  /// outside the window is dropped (older than the window) or merged into its successor.
   void add_init_frame(const frontend::FeatureFrame& frame, int k) {
     InitFrame f;
     f.t_ns = frame.timestamp_ns;
     f.points.reserve(frame.features.size());
-    for (const auto& o : frame.features) f.points.emplace_back(o.id, o.xyz1.template head<2>());
+    for (const auto& o : frame.features) f.points.emplace_back(o.id, (o.xyz1 / o.xyz1.z()).template head<2>());
     if (k > 0 && !init_frames_.empty()) f.pre = pre_[k];
     init_frames_.push_back(std::move(f));
     if (static_cast<int>(init_frames_.size()) <= params_.max_init_frames) return;
@@ -372,13 +374,16 @@ class SlidingWindow {
     for (std::size_t i = 0; i + 1 < init_frames_.size(); ++i) {
       while (w < k && t_ns_[w] < init_frames_[i].t_ns) ++w;
       if (t_ns_[w] == init_frames_[i].t_ns) continue;  // a window frame
-      // Frame i is outside the window (so i > 0: frame 0 of the window is init_frames_[0]).
-      InitFrame& next = init_frames_[i + 1];
-      if (init_frames_[i].pre && next.pre) {
-        ImuPreintegration merged = *init_frames_[i].pre;
-        for (const auto& s : next.pre->samples()) merged.push_back(s.dt, s.acc, s.gyr);
-        next.pre = std::move(merged);
+      if (i == 0) {  // before the window's oldest: dropped (its successor's preintegration is then unused)
+        init_frames_.pop_front();
+        return;
       }
+      InitFrame& next = init_frames_[i + 1];
+      require(init_frames_[i].pre.has_value() && next.pre.has_value(),
+              "SlidingWindow: an initialization frame without its preintegration (internal)");
+      ImuPreintegration merged = *init_frames_[i].pre;
+      for (const auto& s : next.pre->samples()) merged.push_back(s.dt, s.acc, s.gyr);
+      next.pre = std::move(merged);
       init_frames_.erase(init_frames_.begin() + static_cast<std::ptrdiff_t>(i));
       return;
     }
@@ -407,7 +412,7 @@ class SlidingWindow {
       return fail(std::string("sfm: ") + e.what());
     }
     if (!sr.ok) return fail("sfm: " + sr.why);
-    // The frames to align: the window's, or (init_all_frames) every frame since the window's oldest,
+    // The frames to align: the window's, or (init_all_frames) every frame after the last marginalized oldest,
     // those outside the window localized by PnP. window_index[k]: window frame k's index among them.
     std::vector<Eigen::Quaterniond> q_l_c;
     std::vector<Eigen::Vector3d> p_l_c;
@@ -420,14 +425,15 @@ class SlidingWindow {
       for (int k = 1; k <= N; ++k) pre.push_back(*pre_[k]);
       for (int k = 0; k <= N; ++k) window_index[static_cast<std::size_t>(k)] = static_cast<std::size_t>(k), frame_t.push_back(t_ns_[k]);
     } else {
-      if (init_frames_.empty() || init_frames_.front().t_ns != t_ns_[0] || init_frames_.back().t_ns != t_ns_[N])
+      if (init_frames_.empty() || init_frames_.front().t_ns > t_ns_[0] || init_frames_.back().t_ns != t_ns_[N])
         return fail("internal: the initialization frames do not span the window");
-      int w = 0;
+      int w = 0, matched = 0;
       for (std::size_t i = 0; i < init_frames_.size(); ++i) {
         const InitFrame& f = init_frames_[i];
         while (w < N && t_ns_[w] < f.t_ns) ++w;  // the first window frame at or after f
         if (t_ns_[w] == f.t_ns) {
           window_index[static_cast<std::size_t>(w)] = i;
+          ++matched;
           q_l_c.push_back(sr.q_l_c[static_cast<std::size_t>(w)]);
           p_l_c.push_back(sr.p_l_c[static_cast<std::size_t>(w)]);
         } else {
@@ -444,6 +450,7 @@ class SlidingWindow {
         }
         frame_t.push_back(f.t_ns);
       }
+      if (matched != N + 1) return fail("internal: a window frame is missing from the initialization frames");
     }
     AlignmentResult ar;
     try {
@@ -453,15 +460,16 @@ class SlidingWindow {
     }
     if (!ar.ok) return fail("alignment: " + ar.why);
 
-    // W from l: gravity to -z, then the yaw of frame 0 to zero.
+    // W from l: gravity to -z, then the yaw of window frame 0 to zero, its position the origin.
     Eigen::Matrix3d R_w_l = Eigen::Quaterniond::FromTwoVectors(ar.g_l.normalized(), -Eigen::Vector3d::UnitZ())
                                 .toRotationMatrix();
-    const Eigen::Matrix3d R0 = R_w_l * ar.q_l_b[0].toRotationMatrix();
+    const Eigen::Matrix3d R0 = R_w_l * ar.q_l_b[window_index[0]].toRotationMatrix();
+    const Eigen::Vector3d p0 = ar.p_l_b[window_index[0]];
     R_w_l = Eigen::AngleAxisd(-std::atan2(R0(1, 0), R0(0, 0)), Eigen::Vector3d::UnitZ()).toRotationMatrix() * R_w_l;
     const Eigen::Quaterniond q_w_l(R_w_l);
     for (int k = 0; k <= N; ++k) {
       const std::size_t i = window_index[static_cast<std::size_t>(k)];
-      mv3(pose_[k]) = R_w_l * ar.p_l_b[i];
+      mv3(pose_[k]) = R_w_l * (ar.p_l_b[i] - p0);
       mq(pose_[k] + 3) = (q_w_l * ar.q_l_b[i]).normalized();
       mv3(sb_[k]) = R_w_l * ar.v_l[i];
       mv3(sb_[k] + 3).setZero();
@@ -784,6 +792,7 @@ class SlidingWindow {
 
   void slide() {
     if (marginalize_old_) {
+      const std::int64_t t_old0 = t_ns_[0];
       if (initialized_) {
         features_.remove_oldest_shift_depth(camera(0), camera(1), td_[0]);
       } else {
@@ -794,7 +803,8 @@ class SlidingWindow {
         pre_[k] = pre_[k + 1];
       }
       pre_[N].reset();  // frame N keeps a copy of its state: the base of the next propagation
-      while (!init_frames_.empty() && init_frames_.front().t_ns < t_ns_[0]) init_frames_.pop_front();
+      // VINS-Mono: what came up to the old frame 0 goes; the frames between it and the new frame 0 stay.
+      while (!init_frames_.empty() && init_frames_.front().t_ns <= t_old0) init_frames_.pop_front();
     } else {
       if (pre_[N] && pre_[N - 1]) {
         for (const auto& s : pre_[N]->samples()) pre_[N - 1]->push_back(s.dt, s.acc, s.gyr);
@@ -833,7 +843,7 @@ class SlidingWindow {
   Eigen::Quaterniond last_q_ = Eigen::Quaterniond::Identity();
   AlignmentResult alignment_;
   std::vector<std::int64_t> alignment_t_ns_;
-  std::deque<InitFrame> init_frames_;  // init_all_frames: every frame since the window's oldest, until initialized
+  std::deque<InitFrame> init_frames_;  // init_all_frames: every frame since the last marginalized oldest, until initialized
   std::string init_summary_;
   std::vector<Event> events_;
   SolveStats stats_;
