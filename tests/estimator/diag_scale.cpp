@@ -26,6 +26,7 @@
 #include <random>
 
 #include "../test_support.hpp"
+#include "mh05_sim.hpp"
 #include "window_sim.hpp"
 
 using namespace roft::estimator;
@@ -46,41 +47,12 @@ std::string envs(const char* k, const char* d) {
 }
 
 Sim make_mh05(double duration, unsigned seed, double px, bool imu_noise) {
-  const std::string csv = roft::test::data_dir() + "/estimator/MH_05_gt_61s_40hz.csv";
-  const std::vector<roft::GroundTruthState> gt = roft::io::read_euroc_groundtruth_csv(csv);
-  const roft::sim::Trajectory traj = roft::sim::Trajectory::fit(gt);
-  Eigen::Vector3d lo = gt.front().p_w_b, hi = lo;
-  for (const auto& g : gt) lo = lo.cwiseMin(g.p_w_b), hi = hi.cwiseMax(g.p_w_b);
-  lo -= Eigen::Vector3d(4, 4, 0);
-  lo.z() = 0.0;
-  hi += Eigen::Vector3d(4, 4, 3);
-  const double g = 9.81007;
-  const auto motion = [traj](double t) {
-    const roft::sim::PoseDerivatives d = traj.at(t);
-    imu::State s;
-    s.t = t;
-    s.p_w_b = d.T_w_b.translation();
-    s.q_w_b = Eigen::Quaterniond(d.T_w_b.linear());
-    s.v_w = d.v_w;
-    s.a_w = d.a_w;
-    s.w_b = d.w_b;
-    return s;
-  };
-  const auto ideal = [traj, g](double t) {
-    const roft::ImuSample s = roft::sim::ideal_imu(traj, t, g);
-    return imu::Reading{s.acc, s.gyro};
-  };
-  SimOptions o;
-  o.duration = duration;
+  SimOptions o = roft::test::window::mh05_options(duration, seed);
   o.pixel_noise = px;
   o.imu_noise = imu_noise;
-  o.seed = seed;
-  o.max_features = 150;
-  o.min_distance_px = 30;
-  o.min_depth = 0.5;
   if (envd("NOB0", 0)) o.ba0.setZero(), o.bg0.setZero();
   o.ba0 *= envd("BA0X", 1.0);
-  return roft::test::window::make_sim(o, motion, roft::test::window::room_points(lo, hi, 3.0, 1500, seed), ideal);
+  return roft::test::window::make_mh05_sim(o).sim;
 }
 
 EstimatorParams params_for(const Sim& s) {

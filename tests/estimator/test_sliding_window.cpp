@@ -14,6 +14,7 @@
 #include <random>
 
 #include "../test_support.hpp"
+#include "mh05_sim.hpp"
 #include "window_sim.hpp"
 
 using namespace roft::estimator;
@@ -252,55 +253,15 @@ TEST_CASE("sliding window: bad input") {
   }
 }
 
-// ---- MH_05's real motion (issue 4's 60 s proof) ------------------------------------------------
-// The first 61 s of EuRoC MH_05_difficult's ground truth (committed at 40 Hz:
-// tests/data/estimator/MH_05_gt_61s_40hz.csv; hand-held excitation, a pause, then flight at up to
-// 2.3 m/s), fitted by roft::sim's cubic B-spline (knots every 0.05 s), whose exact derivatives give
-// the IMU. Points on the walls, floor and ceiling of a room 4 m beyond the trajectory's bounding box
-// and inside it; at most 150 features per frame, new ones >= 30 px from the tracked ones (VINS-Mono's
-// max_cnt and min_dist); 1 px pixel noise; EuRoC's Kalibr IMU densities with biases.
+// ---- MH_05's real motion (issue 4's 60 s proof; mh05_sim.hpp) ---------------------------------
 namespace {
-struct Mh05 {
-  roft::sim::Trajectory traj;
-  Sim sim;
-};
+using roft::test::window::Mh05;
+using roft::test::window::mh05_options;
+/// mh05_options's run of `duration` s with `pixel_noise` px.
 Mh05 make_mh05_sim(double duration, unsigned seed, double pixel_noise = 1.0) {
-  const std::string csv = roft::test::data_dir() + "/estimator/MH_05_gt_61s_40hz.csv";
-  const std::vector<roft::GroundTruthState> gt = roft::io::read_euroc_groundtruth_csv(csv);
-  Mh05 m;
-  m.traj = roft::sim::Trajectory::fit(gt);
-  Eigen::Vector3d lo = gt.front().p_w_b, hi = lo;
-  for (const auto& g : gt) lo = lo.cwiseMin(g.p_w_b), hi = hi.cwiseMax(g.p_w_b);
-  lo -= Eigen::Vector3d(4, 4, 0);
-  lo.z() = 0.0;
-  hi += Eigen::Vector3d(4, 4, 3);
-  const roft::sim::Trajectory traj = m.traj;
-  const double g = 9.81007;
-  const auto motion = [traj](double t) {
-    const roft::sim::PoseDerivatives d = traj.at(t);
-    imu::State s;
-    s.t = t;
-    s.p_w_b = d.T_w_b.translation();
-    s.q_w_b = Eigen::Quaterniond(d.T_w_b.linear());
-    s.v_w = d.v_w;
-    s.a_w = d.a_w;
-    s.w_b = d.w_b;
-    return s;
-  };
-  const auto ideal = [traj, g](double t) {
-    const roft::ImuSample s = roft::sim::ideal_imu(traj, t, g);
-    return imu::Reading{s.acc, s.gyro};
-  };
-  SimOptions o;
-  o.duration = duration;
+  SimOptions o = mh05_options(duration, seed);
   o.pixel_noise = pixel_noise;
-  o.imu_noise = true;
-  o.seed = seed;
-  o.max_features = 150;
-  o.min_distance_px = 30;
-  o.min_depth = 0.5;
-  m.sim = roft::test::window::make_sim(o, motion, roft::test::window::room_points(lo, hi, 3.0, 1500, seed), ideal);
-  return m;
+  return roft::test::window::make_mh05_sim(o);
 }
 }  // namespace
 
