@@ -409,16 +409,8 @@ void init_only(unsigned seed0, unsigned seed1, double dur) {
     }
     const AlignmentResult& ar = est.last_alignment();
     const auto& t = est.last_alignment_frames();
-    const imu::State t0 = s.motion(1e-9 * static_cast<double>(t[0]));
-    const Eigen::Vector3d g_b0 = (ar.q_l_b[0].conjugate() * ar.g_l).normalized();
-    const Eigen::Vector3d g_b0_true = t0.q_w_b.conjugate() * Eigen::Vector3d(0, 0, -1);
-    const double g_deg = std::acos(std::clamp(g_b0.dot(g_b0_true), -1.0, 1.0)) * 180.0 / M_PI;
-    std::vector<Eigen::Vector3d> pe, pt;
-    for (std::size_t k = 0; k < ar.p_l_b.size(); ++k) {
-      pe.push_back(ar.p_l_b[k]);
-      pt.push_back(s.motion(1e-9 * static_cast<double>(t[k])).p_w_b);
-    }
-    const double serr = align(pe, pt, true).s - 1.0;
+    const roft::test::window::InitQuality q = roft::test::window::init_quality(est, s);
+    const double serr = q.scale_err, g_deg = q.gravity_deg;
     std::printf("seed %u: init at %.2f s over %zu frames (%.2f s), scale %.4f (Sim3 %.2f %%), gravity %.3f deg, bg err %.4f rad/s\n",
                 seed, 1e-9 * static_cast<double>(t.back() - s.frames.front().timestamp_ns), t.size(),
                 1e-9 * static_cast<double>(t.back() - t[0]), ar.scale, 100 * serr, g_deg,

@@ -25,6 +25,8 @@ namespace {
 using roft::test::window::Alignment;
 using roft::test::window::align;
 using roft::test::window::gravity_angle_deg;
+using roft::test::window::init_quality;
+using roft::test::window::InitQuality;
 using roft::test::window::make_analytic_sim;
 using roft::test::window::Sim;
 using roft::test::window::SimOptions;
@@ -89,19 +91,12 @@ Metrics evaluate(const SlidingWindow<10>& est, const Sim& s, const RunResult& r,
   }
   REQUIRE(r.states.size() > 40);
   {  // The initialization's own result over its window: gravity in body frame 0, metric positions.
-    const AlignmentResult& ar = est.last_alignment();
-    REQUIRE(ar.ok);
+    REQUIRE(est.last_alignment().ok);
+    REQUIRE(est.last_alignment().p_l_b.size() == est.last_alignment_frames().size());
     const auto& t = est.last_alignment_frames();
-    const imu::State t0 = s.motion(1e-9 * static_cast<double>(t[0]));
-    const Eigen::Vector3d g_b0 = (ar.q_l_b[0].conjugate() * ar.g_l).normalized();
-    const Eigen::Vector3d g_b0_true = t0.q_w_b.conjugate() * Eigen::Vector3d(0, 0, -1);
-    m.init_gravity_deg = std::acos(std::clamp(g_b0.dot(g_b0_true), -1.0, 1.0)) * 180.0 / M_PI;
-    std::vector<Eigen::Vector3d> pe, pt;
-    for (std::size_t k = 0; k < ar.p_l_b.size(); ++k) {
-      pe.push_back(ar.p_l_b[k]);
-      pt.push_back(s.motion(1e-9 * static_cast<double>(t[k])).p_w_b);
-    }
-    m.init_scale_err = std::abs(align(pe, pt, true).s - 1.0);
+    const InitQuality q = init_quality(est, s);
+    m.init_gravity_deg = q.gravity_deg;
+    m.init_scale_err = std::abs(q.scale_err);
     std::printf("[%s] initialization (alignment over its window of %.2f s): gravity error %.3f deg, scale error %.2f %%\n",
                 name, 1e-9 * static_cast<double>(t.back() - t[0]), m.init_gravity_deg, 100 * m.init_scale_err);
   }
@@ -312,26 +307,6 @@ bool run_until_initialized(SlidingWindow<10>& est, const Sim& s) {
   return false;
 }
 
-struct InitQuality {
-  double scale_err = 0;    // Sim3 scale of the aligned body positions onto the truth, minus 1
-  double shape_rmse = 0;   // m, the RMSE left after that Sim3 alignment
-  double gravity_deg = 0;  // gravity direction in body frame 0 vs the truth
-};
-
-InitQuality init_quality(const SlidingWindow<10>& est, const Sim& s) {
-  const AlignmentResult& ar = est.last_alignment();
-  const auto& t = est.last_alignment_frames();
-  REQUIRE(ar.p_l_b.size() == t.size());
-  std::vector<Eigen::Vector3d> pe, pt;
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    pe.push_back(ar.p_l_b[k]);
-    pt.push_back(s.motion(1e-9 * static_cast<double>(t[k])).p_w_b);
-  }
-  const Alignment a = align(pe, pt, true);
-  const Eigen::Vector3d g_b0 = (ar.q_l_b[0].conjugate() * ar.g_l).normalized();
-  const Eigen::Vector3d g_b0_true = s.motion(1e-9 * static_cast<double>(t[0])).q_w_b.conjugate() * Eigen::Vector3d(0, 0, -1);
-  return {a.s - 1.0, a.rmse, std::acos(std::clamp(g_b0.dot(g_b0_true), -1.0, 1.0)) * 180.0 / M_PI};
-}
 
 /// RMSE (m) of window frames 0..N's positions after a Sim3 alignment onto the truth.
 double window_rmse(const SlidingWindow<10>& est, const Sim& s) {
@@ -368,6 +343,8 @@ TEST_CASE("sliding window: initialization over all frames (VINS-Mono's all_image
   const InitQuality qw = init_quality(window_only, s), qa = init_quality(all_frames, s);
   const auto& tw = window_only.last_alignment_frames();
   const auto& t = all_frames.last_alignment_frames();
+  REQUIRE(window_only.last_alignment().p_l_b.size() == tw.size());
+  REQUIRE(all_frames.last_alignment().p_l_b.size() == t.size());
   const double rw = window_rmse(window_only, s), ra = window_rmse(all_frames, s);
   std::printf("[init frames] window: %zu frames, scale %+.2f %%, shape %.2e m, gravity %.3f deg, window states %.2e m; "
               "all frames: %zu frames, scale %+.2f %%, shape %.2e m, gravity %.3f deg, window states %.2e m\n", tw.size(),

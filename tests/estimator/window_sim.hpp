@@ -255,4 +255,27 @@ inline double gravity_angle_deg(const Eigen::Quaterniond& q_w_b_est, const Eigen
   return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / M_PI;
 }
 
+/// The first initialization's own result against the truth (any estimator with last_alignment(), an
+/// AlignmentResult, and last_alignment_frames(), its frames' stamps).
+struct InitQuality {
+  double scale_err = 0;    // Sim3 scale of the aligned body positions onto the truth, minus 1
+  double shape_rmse = 0;   // m, the RMSE left after that Sim3 alignment
+  double gravity_deg = 0;  // gravity direction in body frame 0 vs the truth
+};
+
+template <class Estimator>
+InitQuality init_quality(const Estimator& est, const Sim& s) {
+  const auto& ar = est.last_alignment();
+  const auto& t = est.last_alignment_frames();
+  std::vector<Eigen::Vector3d> pe, pt;
+  for (std::size_t k = 0; k < t.size() && k < ar.p_l_b.size(); ++k) {
+    pe.push_back(ar.p_l_b[k]);
+    pt.push_back(s.motion(1e-9 * static_cast<double>(t[k])).p_w_b);
+  }
+  const Alignment a = align(pe, pt, true);
+  const Eigen::Vector3d g_b0 = (ar.q_l_b[0].conjugate() * ar.g_l).normalized();
+  const Eigen::Vector3d g_b0_true = s.motion(1e-9 * static_cast<double>(t[0])).q_w_b.conjugate() * Eigen::Vector3d(0, 0, -1);
+  return {a.s - 1.0, a.rmse, std::acos(std::clamp(g_b0.dot(g_b0_true), -1.0, 1.0)) * 180.0 / M_PI};
+}
+
 }  // namespace roft::test::window
