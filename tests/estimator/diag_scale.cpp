@@ -27,6 +27,7 @@
 
 #include "../test_support.hpp"
 #include "mh05_sim.hpp"
+#include "window_run.hpp"
 #include "window_sim.hpp"
 
 using namespace roft::estimator;
@@ -56,11 +57,8 @@ Sim make_mh05(double duration, unsigned seed, double px, bool imu_noise) {
 }
 
 EstimatorParams params_for(const Sim& s) {
-  EstimatorParams p;
-  p.T_b_c = s.T_b_c;
-  p.noise = envd("KALIBR", 0) ? ImuNoise::euroc_kalibr() : ImuNoise::euroc_vins_mono();
-  p.g_norm = 9.81007;
-  p.max_solver_time = 10.0;
+  EstimatorParams p = roft::test::window::sim_params(s);
+  if (envd("KALIBR", 0)) p.noise = ImuNoise::euroc_kalibr();
   if (!envd("HUBER", 1)) p.loss_scale = 1e9;
   p.max_num_iterations = static_cast<int>(envd("ITERS", 8));
   p.keyframe_parallax = envd("KFP", 10.0);
@@ -415,6 +413,9 @@ void init_only(unsigned seed0, unsigned seed1, double dur) {
                 seed, 1e-9 * static_cast<double>(t.back() - s.frames.front().timestamp_ns), t.size(),
                 1e-9 * static_cast<double>(t.back() - t[0]), ar.scale, 100 * serr, g_deg,
                 (ar.bg - truth_at(s, t[0]).bg).norm());
+    const roft::test::window::InitQuality w = roft::test::window::window_quality(est, s);
+    std::printf("seed %u: after the first optimization (window of %d): Sim3 %.2f %%, shape RMSE %.4f m, gravity %.3f deg\n",
+                seed, est.frame_count(), 100 * w.scale_err, w.shape_rmse, w.gravity_deg);
   }
 }
 

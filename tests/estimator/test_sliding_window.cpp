@@ -15,6 +15,7 @@
 
 #include "../test_support.hpp"
 #include "mh05_sim.hpp"
+#include "window_run.hpp"
 #include "window_sim.hpp"
 
 using namespace roft::estimator;
@@ -23,6 +24,10 @@ namespace imu = roft::test::imu;
 namespace {
 
 using roft::test::window::Alignment;
+using roft::test::window::count_events;
+using roft::test::window::identity_hook;
+using roft::test::window::run;
+using roft::test::window::RunResult;
 using roft::test::window::align;
 using roft::test::window::gravity_angle_deg;
 using roft::test::window::init_quality;
@@ -30,51 +35,7 @@ using roft::test::window::InitQuality;
 using roft::test::window::make_analytic_sim;
 using roft::test::window::Sim;
 using roft::test::window::SimOptions;
-
-EstimatorParams params_for(const Sim& s) {
-  EstimatorParams p;
-  p.T_b_c = s.T_b_c;
-  p.noise = ImuNoise::euroc_vins_mono();
-  p.g_norm = 9.81007;
-  // Iterations, not wall time, bound each solve: results independent of the machine's load.
-  p.max_solver_time = 10.0;
-  return p;
-}
-
-/// Feeds the IMU up to the first sample after each frame, then the frame. `hook(i)` may replace frame i.
-struct RunResult {
-  std::vector<State> states;
-  std::vector<imu::State> truth;
-  double mean_solve_ms = 0, max_solve_ms = 0;
-  int solves = 0;
-};
-
-template <int N, class Hook>
-RunResult run(SlidingWindow<N>& est, const Sim& s, Hook hook) {
-  RunResult r;
-  std::size_t next = 0;
-  for (std::size_t i = 0; i < s.frames.size(); ++i) {
-    const auto& fr = s.frames[i];
-    while (next < s.imu.size() && (next == 0 || s.imu[next - 1].t_ns < fr.timestamp_ns)) est.add_imu(s.imu[next++]);
-    const std::optional<State> st = est.add_frame(hook(i, fr));
-    if (st) {
-      r.states.push_back(*st);
-      r.truth.push_back(s.motion(1e-9 * static_cast<double>(st->t_ns)));
-      const double ms = est.last_solve().solve_ms + est.last_solve().marginalization_ms;
-      r.mean_solve_ms += ms;
-      r.max_solve_ms = std::max(r.max_solve_ms, ms);
-      ++r.solves;
-    }
-  }
-  if (r.solves) r.mean_solve_ms /= r.solves;
-  return r;
-}
-
-int count_events(const std::vector<Event>& ev, Event::Kind k) {
-  int n = 0;
-  for (const Event& e : ev) n += e.kind == k;
-  return n;
-}
+using roft::test::window::sim_params;
 
 struct Metrics {
   double init_gravity_deg = 0, init_scale_err = 0;  // of the visual-inertial alignment itself, over its window
@@ -119,20 +80,18 @@ Metrics evaluate(const SlidingWindow<10>& est, const Sim& s, const RunResult& r,
               "%.3f deg max from then on\n", name, m.gravity_first_deg, m.gravity_deg, m.gravity_max_deg);
   std::printf("[%s] init after %.2f s, gravity error %.3f deg, scale error (Sim3 over the first 2 s) %.2f %%, "
               "ATE (SE3) %.4f m over %zu states, solve+marg %.1f ms mean / %.1f ms max, events %zu\n",
-              name, m.init_time, m.gravity_deg, 100 * m.scale_err, m.ate, r.states.size(), r.mean_solve_ms,
-              r.max_solve_ms, est.events().size());
+              name, m.init_time, m.gravity_deg, 100 * m.scale_err, m.ate, r.states.size(), r.mean_solve_ms(),
+              r.max_solve_ms(), est.events().size());
   for (const Event& e : est.events())
     if (e.kind != Event::Kind::InitFailed && e.kind != Event::Kind::FrameDropped) std::printf("  event %d at %.2f s: %s\n", static_cast<int>(e.kind), 1e-9 * e.t_ns, e.what.c_str());
   return m;
 }
 
-const auto identity_hook = [](std::size_t, const roft::frontend::FeatureFrame& f) { return f; };
-
 }  // namespace
 
 TEST_CASE("sliding window: noise-free synthetic run") {
   const Sim s = make_analytic_sim({8.0, 0.0, false, 7});
-  SlidingWindow<10> est(params_for(s));
+  SlidingWindow<10> est(sim_params(s));
   const RunResult r = run(est, s, identity_hook);
   const Metrics m = evaluate(est, s, r, "noise-free");
   CHECK(m.init_time >= 0);
@@ -152,7 +111,7 @@ double peak_speed(const Sim& s) {
 
 TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
   const Sim s = make_analytic_sim({20.0, 1.0, true, 11});
-  EstimatorParams p = params_for(s);
+  EstimatorParams p = sim_params(s);
   p.max_speed = 2 * peak_speed(s);  // armed, as the committed configs arm it; must not fire on a good run
   SlidingWindow<10> est(p);
   // The solve's residual statistics (SolveStats::reprojection_*, imu_chi2_*), averaged over the run.
@@ -192,7 +151,7 @@ TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
 
 TEST_CASE("sliding window: a speed bound below the motion's speed resets, with the reason, and the run goes on") {
   const Sim s = make_analytic_sim({10.0, 0.0, false, 7});
-  EstimatorParams p = params_for(s);
+  EstimatorParams p = sim_params(s);
   const double v_peak = peak_speed(s);
   p.max_speed = 0.5 * v_peak;
   SlidingWindow<10> est(p);
@@ -213,14 +172,14 @@ TEST_CASE("sliding window: a speed bound below the motion's speed resets, with t
 TEST_CASE("sliding window: bad input") {
   const Sim s = make_analytic_sim({5.0, 0.0, false, 3});
   SUBCASE("IMU timestamps must increase strictly") {
-    SlidingWindow<10> est(params_for(s));
+    SlidingWindow<10> est(sim_params(s));
     est.add_imu(s.imu[5]);
     CHECK_THROWS_AS(est.add_imu(s.imu[4]), roft::Error);
     CHECK_THROWS_AS(est.add_imu(s.imu[5]), roft::Error);
     CHECK_NOTHROW(est.add_imu(s.imu[6]));
   }
   SUBCASE("a frame before any IMU is dropped") {
-    SlidingWindow<10> est(params_for(s));
+    SlidingWindow<10> est(sim_params(s));
     CHECK_FALSE(est.add_frame(s.frames[0]).has_value());
     REQUIRE(est.events().size() == 1);
     CHECK(est.events()[0].kind == Event::Kind::FrameDropped);
@@ -230,7 +189,7 @@ TEST_CASE("sliding window: bad input") {
     CHECK(r.states.size() > 20);
   }
   SUBCASE("a frame without features after initialization resets, then the estimator recovers") {
-    SlidingWindow<10> est(params_for(s));
+    SlidingWindow<10> est(sim_params(s));
     std::size_t empty_at = 0;
     const RunResult r = run(est, s, [&](std::size_t i, const roft::frontend::FeatureFrame& f) {
       if (empty_at == 0 && est.initialized() && i > 40) {
@@ -279,7 +238,7 @@ TEST_CASE("sliding window: 60 s of EuRoC MH_05's motion, 1 px features, EuRoC IM
       const bool keep_point = rule == Reanchor::KeepPoint;
       CAPTURE(seed);
       CAPTURE(keep_point);
-      EstimatorParams p = params_for(s);
+      EstimatorParams p = sim_params(s);
       p.features.reanchor = rule;
       SlidingWindow<10> est(p);
       const RunResult r = run(est, s, identity_hook);
@@ -331,7 +290,7 @@ double window_rmse(const SlidingWindow<10>& est, const Sim& s) {
 TEST_CASE("sliding window: initialization over all frames (VINS-Mono's all_image_frame) against the window's") {
   const Mh05 m = make_mh05_sim(8.0, 21, 0.0);
   const Sim& s = m.sim;
-  EstimatorParams p = params_for(s);
+  EstimatorParams p = sim_params(s);
   p.init_all_frames = false;
   SlidingWindow<10> window_only(p);
   p.init_all_frames = true;

@@ -19,6 +19,7 @@
 #include <memory>
 #include <vector>
 
+#include "window_run.hpp"
 #include "window_sim.hpp"
 
 using namespace roft::estimator;
@@ -27,6 +28,11 @@ namespace imu = roft::test::imu;
 namespace {
 
 using roft::test::window::align;
+using roft::test::window::count_events;
+using roft::test::window::identity_hook;
+using roft::test::window::run;
+using roft::test::window::RunResult;
+using roft::test::window::sim_params;
 using roft::test::window::gravity_angle_deg;
 using roft::test::window::make_analytic_sim;
 using roft::test::window::Sim;
@@ -34,64 +40,9 @@ using roft::test::window::SimOptions;
 using FeatureFrame = roft::frontend::FeatureFrame;
 
 constexpr int kN = 10;
-
-EstimatorParams params_for(const Sim& s) {  // as test_sliding_window.cpp
-  EstimatorParams p;
-  p.T_b_c = s.T_b_c;
-  p.noise = ImuNoise::euroc_vins_mono();
-  p.g_norm = 9.81007;
-  // Iterations, not wall time, bound each solve: results independent of the machine's load.
-  p.max_solver_time = 10.0;
-  return p;
-}
-
-struct RunResult {
-  std::vector<State> states;       // the newest state after each solve
-  std::vector<imu::State> truth;   // at the state's true time (stamp + the true offset)
-  std::vector<SolveStats> stats;   // last_solve() after each solve
-  std::vector<double> td;          // td() after each solve
-  std::vector<double> td_added;    // td() when the frame was added (the state lives at stamp + this)
-  std::vector<std::int64_t> init_frames;  // the stamps of the frames the (first) initialization aligned
-  bool initialized = false;
-};
-
-/// Feeds the IMU up to 25 ms past each frame's stamp (more than any td here, so that no frame waits
-/// for IMU at t_cam + td), then the frame `hook(i, frame)`. td_true_ns: the true offset of the stamps
-/// (true time = stamp + td_true), for the truth.
-template <class Hook>
-RunResult run(SlidingWindow<kN>& est, const Sim& s, Hook hook, std::int64_t td_true_ns = 0) {
-  RunResult r;
-  std::size_t next = 0;
-  constexpr std::int64_t lead = 25'000'000;
-  for (std::size_t i = 0; i < s.frames.size(); ++i) {
-    const FeatureFrame fr = hook(i, s.frames[i]);
-    while (next < s.imu.size() && (next == 0 || s.imu[next - 1].t_ns < fr.timestamp_ns + lead))
-      est.add_imu(s.imu[next++]);
-    const bool was_initialized = est.initialized();
-    const double td_before = est.td();
-    const std::optional<State> st = est.add_frame(fr);
-    if (!was_initialized && est.initialized() && !r.initialized) {
-      r.initialized = true;
-      r.init_frames = est.last_alignment_frames();
-    }
-    if (st) {
-      r.states.push_back(*st);
-      r.truth.push_back(s.motion(1e-9 * static_cast<double>(st->t_ns + td_true_ns)));
-      r.stats.push_back(est.last_solve());
-      r.td.push_back(est.td());
-      r.td_added.push_back(td_before);
-    }
-  }
-  return r;
-}
-
-const auto identity_hook = [](std::size_t, const FeatureFrame& f) { return f; };
-
-int count_events(const std::vector<Event>& ev, Event::Kind k) {
-  int n = 0;
-  for (const Event& e : ev) n += e.kind == k;
-  return n;
-}
+/// The IMU fed up to 25 ms past each frame's stamp: more than any td here, so that no frame waits for
+/// IMU at t_cam + td.
+constexpr std::int64_t kImuLead = 25'000'000;
 
 /// The true state at the true time t_ns (biases: those of the nearest IMU sample, 200 Hz from t = 0).
 State truth_at(const Sim& s, std::int64_t t_ns) {
@@ -392,13 +343,13 @@ TEST_CASE("marginalization: the prior is PSD and the marginalized window agrees 
   for (const unsigned seed : {3u, 5u}) {
     CAPTURE(seed);
     const Sim s = make_analytic_sim({6.0, 1.0, true, seed});
-    EstimatorParams pm = params_for(s);
+    EstimatorParams pm = sim_params(s);
     pm.keyframe_parallax = 0;
     EstimatorParams pn = pm;
     pn.marginalize = false;
     SlidingWindow<kN> em(pm), en(pn);
-    const RunResult rm = run(em, s, identity_hook);
-    const RunResult rn = run(en, s, identity_hook);
+    const RunResult rm = run(em, s, identity_hook, kImuLead);
+    const RunResult rn = run(en, s, identity_hook, kImuLead);
     REQUIRE(rm.initialized);
     REQUIRE(rn.initialized);
     REQUIRE(count_events(em.events(), Event::Kind::Reset) == 0);
@@ -526,14 +477,14 @@ TdRun td_run() {
     g.timestamp_ns -= td_true_ns;
     return g;
   };
-  EstimatorParams pe = params_for(s);
+  EstimatorParams pe = sim_params(s);
   pe.estimate_td = true;
   pe.td = 0;
-  EstimatorParams pk = params_for(s);
+  EstimatorParams pk = sim_params(s);
   pk.td = out.td_true;  // the true offset given, not estimated
   SlidingWindow<kN> ee(pe), ek(pk);
-  out.est = run(ee, s, shift);
-  out.given = run(ek, s, shift);
+  out.est = run(ee, s, shift, kImuLead);
+  out.given = run(ek, s, shift, kImuLead);
   REQUIRE(out.est.states.size() > 100);
   REQUIRE(out.given.states.size() > 100);
   CHECK(count_events(ee.events(), Event::Kind::Reset) == 0);
@@ -560,14 +511,11 @@ const TdRun& cached_td_run() {
 }  // namespace
 
 // What holds: the run stays sane with td estimated (no reset, td within the physically possible range,
-// ATE of the 0.1 m target). Measured (seed 11, 2 builds): td 0.2-0.6 ms after the first solve, 5.2-5.4 ms
-// 2 s later, then it drifts on to 7.1-7.3 ms at 10 s; ATE 0.030-0.040 m vs 0.015-0.028 m with the true td
-// given. Side experiments (not in this file): with td_true = 0 the estimate still goes to +3.8 ms (the
-// features' velocities are finite differences of the same noisy points the factor shifts, so a positive
-// td - td_k fits the noise); with 0 px noise, or with noise-free velocities, it creeps up to only 3.4-3.9 ms
-// in 10-20 s (the prior holds td back).
-// The issue's target (|td - td_true| < 1 ms after 10 s, ATE not worse than with the true td) is NOT met
-// (docs/estimator.md); it is printed above, not asserted, until the td estimation is fixed.
+// ATE of the 0.1 m target). Measured (seed 11): td 0.5 ms after the first solve, 5.2 ms 2 s later,
+// 7.1 ms at 10 s; ATE 0.030 m vs 0.015 m with the true td given. docs/estimator.md ("Online extrinsic
+// and time offset") measures why it is not closer: the pixel noise biases td upwards through the
+// features' finite-difference velocities (+3.8 ms from a true 0), and a 10-frame window observes td
+// weakly (noise-free pixels: 3.45 ms after 10 s); hence printed above, not asserted.
 TEST_CASE("estimate_td: a 5 ms camera-IMU offset, estimated from td = 0, keeps the run sane") {
   const TdRun& r = cached_td_run();
   for (double td : r.est.td) CHECK((std::isfinite(td) && td > -0.005 && td < 0.015));
@@ -579,7 +527,7 @@ TEST_CASE("estimate_td: a 5 ms camera-IMU offset, estimated from td = 0, keeps t
 // (0.019 m with the true T_b_c given).
 TEST_CASE("estimate_extrinsic: T_b_c perturbed by 2 cm and 1 deg is refined") {
   const Sim s = make_analytic_sim({15.0, 1.0, true, 13});
-  EstimatorParams p = params_for(s);
+  EstimatorParams p = sim_params(s);
   Eigen::Isometry3d T = s.T_b_c;
   T.translation() += 0.02 * Eigen::Vector3d(1, -1, 1).normalized();
   T.linear() = T.linear() * Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d(1, 2, -1).normalized()).toRotationMatrix();
@@ -592,7 +540,7 @@ TEST_CASE("estimate_extrinsic: T_b_c perturbed by 2 cm and 1 deg is refined") {
   double t0, r0, t1, r1;
   err(T, t0, r0);
   SlidingWindow<kN> est(p);
-  const RunResult r = run(est, s, identity_hook);
+  const RunResult r = run(est, s, identity_hook, kImuLead);
   REQUIRE(r.states.size() > 100);
   CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
   err(est.T_b_c(), t1, r1);

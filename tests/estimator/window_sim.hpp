@@ -278,4 +278,21 @@ InitQuality init_quality(const Estimator& est, const Sim& s) {
   return {a.s - 1.0, a.rmse, std::acos(std::clamp(g_b0.dot(g_b0_true), -1.0, 1.0)) * 180.0 / M_PI};
 }
 
+/// The window's states against the truth: frames 0 .. frame_count() - 1 (right after add_frame returned
+/// the initialization frame's state, the initialization window after its first optimization, VINS-Mono's
+/// solveOdometry in the same call, less the frame the slide removed). The same measures as
+/// init_quality: the Sim3 scale of the positions, the RMSE after it, gravity in body frame 0 (here
+/// the window's frame 0 after the slide, one frame later than init_quality's).
+template <class Estimator>
+InitQuality window_quality(const Estimator& est, const Sim& s) {
+  std::vector<Eigen::Vector3d> pe, pt;
+  for (int k = 0; k < est.frame_count(); ++k) {
+    pe.push_back(est.state(k).p_w_b);
+    pt.push_back(s.motion(1e-9 * static_cast<double>(est.state(k).t_ns)).p_w_b);
+  }
+  const Alignment a = align(pe, pt, true);
+  return {a.s - 1.0, a.rmse,
+          gravity_angle_deg(est.state(0).q_w_b, s.motion(1e-9 * static_cast<double>(est.state(0).t_ns)).q_w_b)};
+}
+
 }  // namespace roft::test::window

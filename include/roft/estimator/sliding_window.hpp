@@ -475,11 +475,7 @@ class SlidingWindow {
       mv3(sb_[k] + 3).setZero();
       mv3(sb_[k] + 6) = ar.bg;
     }
-    if (!params_.init_all_frames) {
-      for (int k = 1; k <= N; ++k) pre_[k] = pre[static_cast<std::size_t>(k - 1)];  // repropagated with (0, bg)
-    } else {
-      for (int k = 1; k <= N; ++k) pre_[k]->repropagate(Eigen::Vector3d::Zero(), ar.bg);
-    }
+    for (int k = 1; k <= N; ++k) pre_[k]->repropagate(Eigen::Vector3d::Zero(), ar.bg);  // ba = 0, as the alignment
     init_frames_.clear();
     // Features: all depths from the metric poses.
     std::vector<int> ids;
