@@ -1,11 +1,11 @@
 #!/usr/bin/python3
 """The paper's experiment (Table 1, Fig. 3-9) on the generator's harsh-condition sequences.
 
-    /usr/bin/python3 bench/experiment.py [--build build] [--data sim_data/exp] [--seeds 1,2]
+    /usr/bin/python3 bench/experiment.py [--build build] [--data sim_data/exp] [--seeds 1,2,3]
         [--duration 20] [--sequences MH_05_difficult,V1_03_difficult,V2_03_difficult]
         [--presets normal,textureless,lighting,dark,aggressive] [--trackers raft,raft-refined,klt]
         [--report docs/results.md] [--figures docs/results] [--report-only]
-        [--umavi dark,lighting,textureless] [--umavi-duration 20] [--umavi-seeds 1,2] [--jobs N]
+        [--umavi dark,lighting,textureless] [--umavi-duration 20] [--umavi-seeds 1,2,3] [--jobs N]
         [--reanchor depth|point] [--runs sim_data/exp_runs_REANCHOR]
 
 For every seed, trajectory and preset it renders the sequence if it is missing (roft_simulate
@@ -30,6 +30,7 @@ Results depend on the machine only through floating-point round-off (one binary 
 """
 import argparse
 import concurrent.futures
+import hashlib
 import json
 import os
 import subprocess
@@ -120,16 +121,20 @@ UMAVI_SCENARIOS = {"dark": "umavi_dark", "lighting": "umavi_sunover", "texturele
 
 def generate_umavi(args, seed, preset):
     out = Path(args.data) / f"umavi_s{seed}" / preset
+    scenario = ROOT / "examples" / "scenarios" / f"{UMAVI_SCENARIOS[preset]}.json"
+    stamp = "scenario sha256 " + hashlib.sha256(scenario.read_bytes()).hexdigest() + "\n"
     if (out / "done").exists():
+        if (out / "done").read_text() != stamp:
+            raise SystemExit(f"{out} was rendered from another version of {scenario.name} (its 'done' file does not "
+                             f"hold this one's sha256); move it (and its runs) aside to render it again")
         check_duration(out, args.umavi_duration)
         return out
     out.mkdir(parents=True, exist_ok=True)
-    rc = sh([Path(args.build) / "examples" / "roft_simulate", "--scenario",
-             ROOT / "examples" / "scenarios" / f"{UMAVI_SCENARIOS[preset]}.json", "--random", seed, "--closed-loop",
+    rc = sh([Path(args.build) / "examples" / "roft_simulate", "--scenario", scenario, "--random", seed, "--closed-loop",
              "--seed", seed, "--duration", args.umavi_duration, "--out", out], out / "simulate.log")
     if rc != 0:
         raise SystemExit(f"roft_simulate failed for {out} (see {out / 'simulate.log'})")
-    (out / "done").write_text("ok\n")
+    (out / "done").write_text(stamp)
     return out
 
 
@@ -141,11 +146,37 @@ def read_tum(path):
     return rows
 
 
-def loop_closure_error(seq_dir, tum_path):
-    """End-point error after origin alignment / path length, and the estimate's end-to-start distance."""
+def initializations_s(events_path):
+    """Times (s) of the estimator's initializations in a run's events.txt (lines 'T_NS (T s) initialized: ...');
+    None if the file is missing."""
+    if not Path(events_path).exists():
+        return None
+    out = []
+    for line in Path(events_path).read_text().splitlines():
+        parts = line.split(") ", 1)
+        if len(parts) == 2 and parts[1].startswith("initialized:"):
+            out.append(int(line.split()[0]) * 1e-9)
+    return out
+
+
+def loop_closure_error(seq_dir, tum_path, events_path):
+    """End-point error after origin alignment / path length, the estimate's end-to-start distance, and the
+    ATE (SE3), over the trajectory's last continuous segment: a reset re-initializes the estimator in a new
+    world frame (a jump in trajectory.tum), so the segment starts at the last initialization."""
     import numpy as np
     from track_vs_truth import load_groundtruth, quat_to_R  # the same ground-truth reading as the track scores
     est = np.array(read_tum(tum_path))
+    inits = initializations_s(events_path)
+    if inits is None:
+        print(f"experiment: warning: {events_path} missing: the whole trajectory is taken as one segment", flush=True)
+    # The last segment that published at least two poses (a last initialization may have reset at once).
+    for t0 in reversed(inits or []):
+        seg = est[est[:, 0] >= t0 - 1e-6]
+        if len(seg) >= 2:
+            est = seg
+            break
+    if len(est) < 2:
+        return None
     gt = load_groundtruth(Path(seq_dir) / "mav0")  # t_ns -> T_w_b
     t_ns = sorted(gt)
     t = np.array(t_ns) * 1e-9
@@ -156,10 +187,19 @@ def loop_closure_error(seq_dir, tum_path):
     R = gt[t_ns[i0]][:3, :3] @ R_est0.T  # origin alignment: the estimate's first pose onto the ground truth's
     p_end = p[i0] + R @ (est[-1, 1:4] - est[0, 1:4])
     path = float(np.sum(np.linalg.norm(np.diff(p[i0:i1 + 1], axis=0), axis=1)))
+    # ATE (SE3, Umeyama without scale, as evo_ape -a) of the segment's positions, nearest ground truth.
+    X = est[:, 1:4]
+    Y = p[[int(np.argmin(abs(t - ti))) for ti in est[:, 0]]]
+    mx, my = X.mean(0), Y.mean(0)
+    U, _, Vt = np.linalg.svd((Y - my).T @ (X - mx))
+    S = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
+    Ra = U @ S @ Vt
+    ate = float(np.sqrt(np.mean(np.sum((X @ Ra.T + (my - Ra @ mx) - Y) ** 2, axis=1))))
     return {"end_error_m": float(np.linalg.norm(p_end - p[i1])), "path_m": path,
             "end_error_ratio": float(np.linalg.norm(p_end - p[i1]) / path) if path > 0 else None,
             "est_end_to_start_m": float(np.linalg.norm(est[-1, 1:4] - est[0, 1:4])),
-            "gt_end_to_start_m": float(np.linalg.norm(p[i1] - p[i0])), "t_init_s": float(est[0, 0] - t[0])}
+            "gt_end_to_start_m": float(np.linalg.norm(p[i1] - p[i0])), "t_init_s": float(est[0, 0] - t[0]),
+            "ate_rmse": ate, "initializations": len(inits)}
 
 
 def run_umavi(args, seed, preset):
@@ -175,28 +215,40 @@ def umavi_report(args, L):
     spans = sorted({rendered_seconds(Path(args.data) / f"umavi_s{s}" / p) for s in args.umavi_seeds for p in args.umavi} - {None})
     L.append(f"Random closed-loop trajectories ({', '.join(f'{v:g}' for v in spans) or args.umavi_duration} s, "
              "`roft_simulate --random SEED --closed-loop`) "
-             "with UMA-VI's cam2 and IMU (`examples/config/umavi_cam2_mono_imu.yaml`). End error: the estimate's last "
+             "with UMA-VI's cam2 (`examples/config/umavi_cam2_mono_imu.yaml`, with which the estimator runs) and a "
+             "MEMS IMU simulated with EuRoC's Kalibr densities (the scenarios' `imu` block; `docs/simulator.md`). "
+             "End error: the estimate's last "
              "position after aligning its first pose to the ground truth (evo's `--align_origin`), over the path "
              "length of the same span; the estimate's own end-to-start distance and the ground truth's over the "
-             "same span (not zero: the estimate starts at initialization) beside it; ATE after SE3 alignment.\n")
+             "same span (not zero: the estimate starts at initialization) beside it; ATE after SE3 alignment. "
+             "All over the trajectory's last continuous segment: after a reset (failure detection, e.g. an "
+             "implausible accelerometer bias after a wrong-scale initialization) the estimator re-initializes in a "
+             "new world frame, a jump in trajectory.tum, so the segment starts at the last initialization "
+             "(\"segment from\"; the resets column counts them).\n")
     L.append("| preset | seed | tracker | end error / path | end error [m] | path [m] | est. end-to-start [m] "
-             "(truth) | ATE RMSE [m] | init at [s] |")
-    L.append("|---|---|---|---|---|---|---|---|---|")
+             "(truth) | ATE RMSE [m] | segment from [s] | resets |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
     for preset in args.umavi:
         for seed in args.umavi_seeds:
             seq_dir = Path(args.data) / f"umavi_s{seed}" / preset
             for t in args.trackers:
                 run_dir = Path(args.runs) / f"umavi_s{seed}" / preset / t
                 if (run_dir / "failed.txt").exists():
-                    L.append(f"| {preset} | {seed} | {LABELS[t]} | **failed** (never initialized) | | | | | |")
+                    L.append(f"| {preset} | {seed} | {LABELS[t]} | **failed** (never initialized) | | | | | | |")
                     continue
                 if not (run_dir / "metrics.json").exists():
                     continue
                 m = json.loads((run_dir / "metrics.json").read_text())
-                e = loop_closure_error(seq_dir, run_dir / "trajectory.tum")
+                e = loop_closure_error(seq_dir, run_dir / "trajectory.tum", run_dir / "events.txt")
+                resets = m.get("resets", 0)
+                if e is None or e["end_error_ratio"] is None:
+                    L.append(f"| {preset} | {seed} | {LABELS[t]} | **no segment** (fewer than 2 poses or no path) "
+                             f"| | | | | | {resets or ''} |")
+                    continue
                 L.append(f"| {preset} | {seed} | {LABELS[t]} | {100 * e['end_error_ratio']:.2f} % | "
                          f"{e['end_error_m']:.3f} | {e['path_m']:.1f} | {e['est_end_to_start_m']:.3f} "
-                         f"({e['gt_end_to_start_m']:.3f}) | {m['ate_rmse']:.3f} | {e['t_init_s']:.1f} |")
+                         f"({e['gt_end_to_start_m']:.3f}) | {e['ate_rmse']:.3f} | {e['t_init_s']:.1f} | "
+                         f"{resets or ''} |")
     L.append("")
 
 
@@ -225,17 +277,18 @@ def fmt(v, spec):
 def figures(args, seed, seq, preset, runs_root, umavi=False):
     name = f"umavi_{preset}" if umavi else f"{seq}_{preset}"
     out = Path(args.figures) / name
-    if (out / "rpe_box.png").exists():
-        return out
     run_dir = runs_root / f"umavi_s{seed}" / preset if umavi else runs_root / f"s{seed}" / f"{seq}_{preset}"
     seq_dir = Path(args.data) / (f"umavi_s{seed}/{preset}" if umavi else f"s{seed}/{seq}_{preset}")
-    ests = []
+    ests, newest = [], 0.0
     for t in args.trackers:
         tum = run_dir / t / "trajectory.tum"
         if tum.exists() and (tum.parent / "metrics.json").exists():
             ests += ["--est", f"{LABELS[t]}={tum}"]
+            newest = max(newest, tum.stat().st_mtime)
     if not ests:
         return None
+    if (out / "rpe_box.png").exists() and (out / "rpe_box.png").stat().st_mtime >= newest:
+        return out  # drawn from these runs already
     gt = seq_dir / "mav0" / "state_groundtruth_estimate0" / "data.csv"
     title = f"UMA-VI profile {preset}" if umavi else f"{seq[:5]} {preset}"
     sh([Path(args.build) / "examples" / "roft_compare", gt, *ests, "--out", out, "--title", title],
@@ -376,7 +429,7 @@ def main():
     ap.add_argument("--runs", default=None, help="default: sim_data/exp_runs_REANCHOR")
     ap.add_argument("--reanchor", default="depth", choices=["depth", "point"],
                     help="the estimator's re-anchoring rule (roft_vio --reanchor; default VINS-Mono's, depth)")
-    ap.add_argument("--seeds", default="1,2")
+    ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--duration", default="20")
     ap.add_argument("--sequences", default="MH_05_difficult,V1_03_difficult,V2_03_difficult")
     ap.add_argument("--presets", default="normal,textureless,lighting,dark,aggressive")
@@ -387,7 +440,7 @@ def main():
     ap.add_argument("--jobs", type=int, default=1, help="sequences run at the same time (each single-threaded)")
     ap.add_argument("--umavi", default="dark,lighting,textureless", help="UMA-VI presets ('' for none)")
     ap.add_argument("--umavi-duration", default="20")
-    ap.add_argument("--umavi-seeds", default="1,2")
+    ap.add_argument("--umavi-seeds", default="1,2,3")
     args = ap.parse_args()
     if args.runs is None:
         args.runs = str(ROOT / "sim_data" / f"exp_runs_{args.reanchor}")

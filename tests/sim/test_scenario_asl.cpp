@@ -55,13 +55,20 @@ TEST_SUITE("sim") {
     CHECK(d.lighting.ambient < 0.2);
   }
 
-  TEST_CASE("the UMA-VI scenario takes UMA-VI's camera, extrinsics, td and IMU densities") {
+  TEST_CASE("the UMA-VI scenario takes UMA-VI's camera, extrinsics and td; its imu block the IMU densities") {
     const Scenario u = read_scenario(test::sim::scenarios_dir() + "/umavi_sunover.json");
     REQUIRE(u.calibration.has_value());
     CHECK(u.calibration->camera.width() == 752);
     CHECK(u.calibration->T_b_c->coeff(0, 0) == doctest::Approx(-0.9996891001069981));
     CHECK(u.td_s == doctest::Approx(0.00534915928352496));
-    CHECK(u.imu.noise.acc_n == doctest::Approx(0.1));
+    // The committed scenarios simulate a MEMS IMU (EuRoC's Kalibr densities), not the config's tuning values.
+    CHECK(u.imu.noise.acc_n == doctest::Approx(2.0e-3));
+    CHECK(u.imu.noise.gyr_w == doctest::Approx(1.9393e-5));
+    // Without an imu block the config's densities are the simulated ones.
+    const std::string config = test::sim::scenarios_dir() + "/../config/umavi_cam2_mono_imu.yaml";
+    const Scenario c = read_scenario(write_tmp("umavi_config_only.json", R"({"camera": {"uma_vi_config": ")" + config + R"("}})"));
+    CHECK(c.imu.noise.acc_n == doctest::Approx(0.1));
+    CHECK(c.imu.noise.gyr_n == doctest::Approx(0.01));
     CHECK(scenario_error(R"({"camera": {"uma_vi_config": "/nonexistent/u.yaml"}})").find("/nonexistent/u.yaml") != std::string::npos);
     CHECK(scenario_error(R"({"camera": {"uma_vi_config": "a.yaml", "sensor_yaml": "b.yaml"}})").find("camera: give at most one of sensor_yaml and uma_vi_config") != std::string::npos);
   }
