@@ -210,6 +210,22 @@ def run_umavi(args, seed, preset):
         print(f"experiment: UMA-VI seed {seed} {preset} {t}: {time.time() - t0:.0f} s", flush=True)
 
 
+def real_tracker_stats(args):
+    """Both trackers on the real EuRoC excerpts (bench/tracker_eval --sections seq,temporal: V1_01 end to end,
+    MH_01's consecutive frames against the ground-truth epipolar geometry, as recorded and with gain jumps);
+    run once (single-threaded, about 3 min), its markdown kept in RUNS/tracker_eval_real.md."""
+    out = Path(args.runs) / "tracker_eval_real.md"
+    if not out.exists() and not args.report_only:
+        exe = Path(args.build) / "bench" / "tracker_eval"
+        env = dict(os.environ, OMP_NUM_THREADS="1")
+        r = subprocess.run([str(exe), str(ROOT.parent / "shared" / "data" / "euroc"), "--sections", "seq,temporal"],
+                           capture_output=True, text=True, env=env)
+        if r.returncode != 0:
+            raise SystemExit(f"{exe} failed ({r.returncode}): {r.stderr.strip()[-500:]}")
+        out.write_text(r.stdout)
+    return out.read_text() if out.exists() else None
+
+
 def umavi_report(args, L):
     L.append("## UMA-VI profile, closed loops (the paper's Fig. 7-9)\n")
     spans = sorted({rendered_seconds(Path(args.data) / f"umavi_s{s}" / p) for s in args.umavi_seeds for p in args.umavi} - {None})
@@ -402,6 +418,16 @@ def report(args):
     L.append("")
     if args.umavi:
         umavi_report(args, L)
+    real = real_tracker_stats(args)
+    if real is not None:
+        L.append("## Real EuRoC: the trackers on V1_01 and MH_01 (`bench/tracker_eval --sections seq,temporal`)\n")
+        L.append("The same two trackers on real images (the project's `shared/data/euroc` excerpts; one thread, "
+                 "other jobs sharing the machine): V1_01 end to end (the MAV on the ground), and MH_01's moving "
+                 "camera, every consecutive pair with >= 1 cm baseline checked against the epipolar geometry of the "
+                 "ground-truth relative pose (Sampson distance, undistorted px), as recorded and with the image gain "
+                 "jumping every second; \"kept across a jump\": the share of the features before a jump still "
+                 "tracked after it within 1 px. `docs/frontend.md` reads these numbers.\n")
+        L.append(real.strip() + "\n")
     L.append("Tracking images coloured by track length (the paper's Fig. 10-11; blue new, red 20 frames or more): "
              "`roft_track SEQ --flow raft|klt [--refine on]` writes one per frame in `OUT/tracks/`.\n")
     L.append("## Figures (seed 1)\n")
