@@ -303,13 +303,13 @@ def figures(args, seed, seq, preset, runs_root, umavi=False):
             newest = max(newest, tum.stat().st_mtime)
     if not ests:
         return None
-    if (out / "rpe_box.png").exists() and (out / "rpe_box.png").stat().st_mtime >= newest:
+    if all((out / f).exists() and (out / f).stat().st_mtime >= newest for f in ("rpe_box.png", "rpe_over_time.png")):
         return out  # drawn from these runs already
     gt = seq_dir / "mav0" / "state_groundtruth_estimate0" / "data.csv"
     title = f"UMA-VI profile {preset}" if umavi else f"{seq[:5]} {preset}"
     sh([Path(args.build) / "examples" / "roft_compare", gt, *ests, "--out", out, "--title", title],
        Path(args.runs) / f"compare_{name}.log")
-    for f in ["ate_over_time.png", "rpe_over_time.png"]:  # keep the committed figures few
+    for f in ["ate_over_time.png"]:  # keep the committed figures few
         (out / f).unlink(missing_ok=True)
     return out
 
@@ -436,13 +436,14 @@ def report(args):
             d = figures(args, args.seeds[0], seq, preset, runs_root)
             if d is not None:
                 rel = os.path.relpath(d, Path(args.report).parent)
-                L.append(f"- {seq[:5]} {preset}: [trajectories]({rel}/trajectory_xy.png), [RPE box plot]({rel}/rpe_box.png)")
+                L.append(f"- {seq[:5]} {preset}: [trajectories]({rel}/trajectory_xy.png), [RPE over time]({rel}/rpe_over_time.png), "
+                         f"[RPE box plot]({rel}/rpe_box.png)")
     for preset in args.umavi:
         d = figures(args, args.umavi_seeds[0], None, preset, runs_root, umavi=True)
         if d is not None:
             rel = os.path.relpath(d, Path(args.report).parent)
             L.append(f"- UMA-VI profile {preset} (closed loop): [trajectories]({rel}/trajectory_xy.png), "
-                     f"[RPE box plot]({rel}/rpe_box.png)")
+                     f"[RPE over time]({rel}/rpe_over_time.png), [RPE box plot]({rel}/rpe_box.png)")
     L.append("")
     Path(args.report).write_text("\n".join(L) + "\n")
     print(f"experiment: wrote {args.report}")
