@@ -164,6 +164,7 @@ def loop_closure_error(seq_dir, tum_path, events_path):
     ATE (SE3), over the trajectory's last continuous segment: a reset re-initializes the estimator in a new
     world frame (a jump in trajectory.tum), so the segment starts at the last initialization."""
     import numpy as np
+    from evo_reference import umeyama  # the project's evo re-implementation (evo's umeyama_alignment)
     from track_vs_truth import load_groundtruth, quat_to_R  # the same ground-truth reading as the track scores
     est = np.array(read_tum(tum_path))
     inits = initializations_s(events_path)
@@ -190,16 +191,16 @@ def loop_closure_error(seq_dir, tum_path, events_path):
     # ATE (SE3, Umeyama without scale, as evo_ape -a) of the segment's positions, nearest ground truth.
     X = est[:, 1:4]
     Y = p[[int(np.argmin(abs(t - ti))) for ti in est[:, 0]]]
-    mx, my = X.mean(0), Y.mean(0)
-    U, _, Vt = np.linalg.svd((Y - my).T @ (X - mx))
-    S = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
-    Ra = U @ S @ Vt
-    ate = float(np.sqrt(np.mean(np.sum((X @ Ra.T + (my - Ra @ mx) - Y) ** 2, axis=1))))
+    try:
+        Ra, ta, _ = umeyama(X.T, Y.T, False)
+        ate = float(np.sqrt(np.mean(np.sum((X @ Ra.T + ta - Y) ** 2, axis=1))))
+    except ValueError:  # collinear positions (a 2-pose segment): no alignment
+        ate = float("nan")
     return {"end_error_m": float(np.linalg.norm(p_end - p[i1])), "path_m": path,
             "end_error_ratio": float(np.linalg.norm(p_end - p[i1]) / path) if path > 0 else None,
             "est_end_to_start_m": float(np.linalg.norm(est[-1, 1:4] - est[0, 1:4])),
             "gt_end_to_start_m": float(np.linalg.norm(p[i1] - p[i0])), "t_init_s": float(est[0, 0] - t[0]),
-            "ate_rmse": ate, "initializations": len(inits)}
+            "ate_rmse": ate}
 
 
 def run_umavi(args, seed, preset):
