@@ -337,7 +337,7 @@ void window(const Sim& s) {
   std::map<int, std::array<double, 6>> segs;
   for (std::size_t i = 0; i < s.frames.size(); ++i) {
     const auto& fr = s.frames[i];
-    while (next < s.imu.size() && (next == 0 || s.imu[next - 1].t_ns < fr.timestamp_ns)) est.add_imu(s.imu[next++]);
+    roft::test::window::feed_imu(est, s, next, fr.timestamp_ns);
     const std::optional<State> st = est.add_frame(fr);
     if (st) {
       pe.push_back(st->p_w_b);
@@ -396,8 +396,7 @@ void init_only(unsigned seed0, unsigned seed1, double dur) {
     const std::size_t stride = static_cast<std::size_t>(envd("STRIDE", 1));  // 2: 10 Hz frames
     for (const auto& fr : s.frames) {
       if (i++ % stride != 0) continue;
-      while (next < s.imu.size() && (next == 0 || s.imu[next - 1].t_ns < fr.timestamp_ns + 25'000'000))
-        est.add_imu(s.imu[next++]);
+      roft::test::window::feed_imu(est, s, next, fr.timestamp_ns + 25'000'000);
       est.add_frame(fr);
       if (est.initialized()) break;
     }

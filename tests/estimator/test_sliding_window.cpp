@@ -259,7 +259,7 @@ TEST_CASE("sliding window: 60 s of EuRoC MH_05's motion, 1 px features, EuRoC IM
 bool run_until_initialized(SlidingWindow<10>& est, const Sim& s) {
   std::size_t next = 0;
   for (const auto& fr : s.frames) {
-    while (next < s.imu.size() && (next == 0 || s.imu[next - 1].t_ns < fr.timestamp_ns)) est.add_imu(s.imu[next++]);
+    roft::test::window::feed_imu(est, s, next, fr.timestamp_ns);
     est.add_frame(fr);
     if (est.initialized()) return true;
   }

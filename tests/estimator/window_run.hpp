@@ -48,6 +48,13 @@ struct RunResult {
   }
 };
 
+/// Feeds s.imu from index `next` on, up to and including the first sample at or after until_ns (and
+/// always sample 0); `next` is left at the first sample not fed.
+template <class Estimator>
+void feed_imu(Estimator& est, const Sim& s, std::size_t& next, std::int64_t until_ns) {
+  while (next < s.imu.size() && (next == 0 || s.imu[next - 1].t_ns < until_ns)) est.add_imu(s.imu[next++]);
+}
+
 /// For each frame i: f = hook(i, frame i) (a hook may change or empty it, or read the estimator), the
 /// IMU samples up to the first one at or after f's stamp + imu_lead_ns, then f.
 template <int N, class Hook>
@@ -56,8 +63,7 @@ RunResult run(estimator::SlidingWindow<N>& est, const Sim& s, Hook hook, std::in
   std::size_t next = 0;
   for (std::size_t i = 0; i < s.frames.size(); ++i) {
     const frontend::FeatureFrame fr = hook(i, s.frames[i]);
-    while (next < s.imu.size() && (next == 0 || s.imu[next - 1].t_ns < fr.timestamp_ns + imu_lead_ns))
-      est.add_imu(s.imu[next++]);
+    feed_imu(est, s, next, fr.timestamp_ns + imu_lead_ns);
     const bool was_initialized = est.initialized();
     const double td_before = est.td();
     const std::optional<estimator::State> st = est.add_frame(fr);
