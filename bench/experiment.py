@@ -113,7 +113,7 @@ def run_tracker(args, seq_dir, run_dir, tracker):
              run_dir / "track.json"], run_dir / "track_vs_truth.log")
     if rc != 0:
         raise SystemExit(f"track_vs_truth failed on {run_dir} (see track_vs_truth.log)")
-    (run_dir / "features.csv").unlink()  # large; track.json keeps its statistics
+    # features.csv is kept (about 7 MB a run, outside git): `roft_vio --replay` reruns the estimator alone on it.
 
 
 UMAVI_SCENARIOS = {"dark": "umavi_dark", "lighting": "umavi_sunover", "textureless": "umavi_textureless"}
@@ -207,7 +207,7 @@ def run_umavi(args, seed, preset):
     seq_dir = generate_umavi(args, seed, preset)
     for t in args.trackers:
         t0 = time.time()
-        run_vio(args, seq_dir, Path(args.runs) / f"umavi_s{seed}" / preset / t, t, "umavi_cam2_mono_imu.yaml")
+        run_vio(args, seq_dir, Path(args.runs) / f"umavi_s{seed}" / preset / t, t, "umavi_cam2_mono_imu.yaml", ["--features"])
         print(f"experiment: UMA-VI seed {seed} {preset} {t}: {time.time() - t0:.0f} s", flush=True)
 
 

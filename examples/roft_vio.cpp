@@ -3,7 +3,7 @@
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
 //            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop] [--features]
-//            [--reanchor depth|point] [--init-frames window|all]
+//            [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
@@ -16,6 +16,9 @@
 // reanchor): its depth on the next frame's ray (VINS-Mono, the default) or its estimated point.
 // --init-frames: the frames the initialization's visual-inertial alignment runs over
 // (estimator::EstimatorParams::init_all_frames): the window's (default) or all since its oldest (VINS-Mono).
+// --replay: no tracker; each image's feature message is read from a features.csv an earlier run wrote
+// (--features), so that estimator settings can be compared on the same tracks in seconds (the images
+// are read and checked, not tracked; every timestamp in the file must be one of the dataset's images).
 //
 // The stream is replayed as a robot would see it: IMU samples and images merged by timestamp (the
 // IMU up to an image's time first), fed to pipeline::Odometry.
@@ -26,7 +29,9 @@
 //   frames.csv          per image: t [ns], features, published, estimated, track_ms, estimate_ms,
 //                       solve_features (features with a depth in the solve; -1 when none ran),
 //                       solve_reprojection_px (median reprojection error after it, px at focal 460),
-//                       solve_imu_chi2 (largest IMU-factor r^T r after it)
+//                       solve_imu_chi2 (largest IMU-factor r^T r after it),
+//                       solve_depth_m (median depth of the solved features after it, m),
+//                       solve_long_tracks (the frame's features with >= 4 observations in the window)
 //   events.txt          initialization attempts, resets, dropped frames
 //   features.csv        with --features: timestamp_ns,id,u,v,x,y,vx,vy,track_count per feature per frame
 //   with ground truth:  metrics.json (ATE SE3 and RPE delta 1 frame, evo's definitions),
@@ -43,6 +48,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -67,7 +74,7 @@ namespace {
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
     "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop] [--features]\n"
-    "                [--reanchor depth|point] [--init-frames window|all]\n"
+    "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
     "  --config FILE     VINS-Mono / VINS-Fusion YAML (default " ROFT_DEFAULT_CONFIG ")\n"
@@ -81,11 +88,13 @@ const char* kUsage =
     "  --features        also write DIR/features.csv (every frame's feature message)\n"
     "  --reanchor R      depth (default, VINS-Mono) or point: what a feature keeps when its anchor frame\n"
     "                    is marginalized (docs/estimator.md)\n"
-    "  --init-frames F   window (default) or all (VINS-Mono): the frames the initialization aligns\n";
+    "  --init-frames F   window (default) or all (VINS-Mono): the frames the initialization aligns\n"
+    "  --replay FILE     no tracker: the feature messages of FILE (a features.csv written by --features)\n";
 
 struct Options {
   std::string dataset = ROFT_DEFAULT_DATASET, config = ROFT_DEFAULT_CONFIG, tracker = "raft", out = "roft_vio_out";
   std::string weights = ROFT_DEFAULT_WEIGHTS;
+  std::string replay;  // features.csv to replay instead of tracking
   int frames = 1 << 30;
   double publish_hz = -1;  // < 0: the config's freq
   float scale = 0.5f;
@@ -104,6 +113,18 @@ struct RecordingTracker {
     frontend::FeatureFrame f = tracker.track(t_ns, img);
     if (csv) examples::write_feature_rows(*csv, t_ns, f);
     return f;
+  }
+};
+
+/// Hands out the feature messages recorded in a features.csv (the image is not looked at).
+struct ReplayTracker {
+  std::map<std::int64_t, frontend::FeatureFrame> frames;
+  frontend::FeatureFrame track(std::int64_t t_ns, const cv::Mat&) {
+    const auto it = frames.find(t_ns);
+    if (it != frames.end()) return it->second;
+    frontend::FeatureFrame empty;  // no row: the tracker had no feature in this frame
+    empty.timestamp_ns = t_ns;
+    return empty;
   }
 };
 
@@ -192,11 +213,11 @@ void write_outputs(const Result& r, const io::EurocDataset& ds, const Options& o
   }
   {
     std::ofstream f(o.out + "/frames.csv");
-    f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms,solve_features,solve_reprojection_px,solve_imu_chi2\n";
+    f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms,solve_features,solve_reprojection_px,solve_imu_chi2,solve_depth_m,solve_long_tracks\n";
     for (const auto& k : r.records)
       f << k.t_ns << ',' << k.features << ',' << k.published << ',' << k.estimated << ',' << k.track_ms << ','
         << k.estimate_ms << ',' << k.solve_features << ',' << k.solve_reprojection_px << ','
-        << k.solve_imu_chi2 << '\n';
+        << k.solve_imu_chi2 << ',' << k.solve_depth_m << ',' << k.solve_long_tracks << '\n';
   }
   {
     std::ofstream f(o.out + "/events.txt");
@@ -239,9 +260,11 @@ int main(int argc, char** argv) {
     else if (s == "--reanchor") {
       using R = estimator::FeatureManagerOptions::Reanchor;
       o.reanchor = cli.choice<R>(s, value(), {{"depth", R::KeepDepth}, {"point", R::KeepPoint}});
-    } else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
+    } else if (s == "--replay") o.replay = value();
+    else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
   }
+  if (!o.replay.empty()) o.tracker = "replay", o.refine = false;
   try {
     io::ReadPolicy policy;
     std::vector<std::string> warnings;
@@ -257,7 +280,15 @@ int main(int argc, char** argv) {
     tp.max_cnt = cfg.max_cnt;
     tp.min_dist = cfg.min_dist;
     Result r;
-    if (o.tracker == "klt") {
+    if (!o.replay.empty()) {
+      ReplayTracker t{examples::read_feature_csv(o.replay)};
+      std::set<std::int64_t> image_times;
+      for (const auto& e : ds.cameras[0].images) image_times.insert(e.t_ns);
+      for (const auto& [t_ns, f] : t.frames)
+        require(image_times.count(t_ns) == 1, o.replay + ": timestamp " + std::to_string(t_ns) + " is not an image of " +
+                                                  ds.root + " (a features file of another dataset?)");
+      r = run(t, ds, cfg, o);
+    } else if (o.tracker == "klt") {
       tp.equalize = cfg.equalize;
       frontend::FundamentalRansacParams fp;
       fp.threshold_px = cfg.F_threshold;

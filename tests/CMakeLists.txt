@@ -201,6 +201,19 @@ if(TARGET roft_vio)
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames 120 --out ${_vout}_raft)
   set_tests_properties(examples.roft_vio.raft PROPERTIES PASS_REGULAR_EXPRESSION
     "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  # --replay: the estimator alone on a recorded features.csv reproduces the tracked run bit for bit.
+  add_test(NAME examples.roft_vio.replay
+           COMMAND sh -c "rm -rf '${_vout}_rec' '${_vout}_rep' && $<TARGET_FILE:roft_vio> --tracker klt --frames 100 --features --out '${_vout}_rec' > /dev/null && $<TARGET_FILE:roft_vio> --frames 100 --replay '${_vout}_rec/features.csv' --out '${_vout}_rep' && cmp '${_vout}_rec/trajectory.csv' '${_vout}_rep/trajectory.csv' && cmp '${_vout}_rec/events.txt' '${_vout}_rep/events.txt' && echo replay identical")
+  set_tests_properties(examples.roft_vio.replay PROPERTIES PASS_REGULAR_EXPRESSION "tracker replay.*replay identical")
+  add_test(NAME examples.roft_vio.replay_bad_header
+           COMMAND sh -c "printf 'timestamp_ns,id,u,v\\n' > '${_vout}_badhdr.csv' && $<TARGET_FILE:roft_vio> --replay '${_vout}_badhdr.csv' --out '${_vout}_bad'; echo rc=$?")
+  set_tests_properties(examples.roft_vio.replay_bad_header PROPERTIES PASS_REGULAR_EXPRESSION "_badhdr.csv:1: expected the header 'timestamp_ns,id,u,v,x,y,vx,vy,track_count'.*rc=1")
+  add_test(NAME examples.roft_vio.replay_bad_field
+           COMMAND sh -c "printf 'timestamp_ns,id,u,v,x,y,vx,vy,track_count\\n1403636579763555584,0,1,2,0.1,0.2,0,0,1\\n1403636579763555584,1,1,2,0.1,zero,0,0,1\\n' > '${_vout}_badfld.csv' && $<TARGET_FILE:roft_vio> --replay '${_vout}_badfld.csv' --out '${_vout}_bad'; echo rc=$?")
+  set_tests_properties(examples.roft_vio.replay_bad_field PROPERTIES PASS_REGULAR_EXPRESSION "_badfld.csv:3: field 6 \\(y\\) is not a number.*rc=1")
+  add_test(NAME examples.roft_vio.replay_other_dataset
+           COMMAND sh -c "printf 'timestamp_ns,id,u,v,x,y,vx,vy,track_count\\n17,0,1,2,0.1,0.2,0,0,1\\n' > '${_vout}_other.csv' && $<TARGET_FILE:roft_vio> --replay '${_vout}_other.csv' --out '${_vout}_bad'; echo rc=$?")
+  set_tests_properties(examples.roft_vio.replay_other_dataset PROPERTIES PASS_REGULAR_EXPRESSION "_other.csv: timestamp 17 is not an image of .*rc=1")
   add_test(NAME examples.roft_vio.help COMMAND roft_vio --help)
   set_tests_properties(examples.roft_vio.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_vio")
   add_test(NAME examples.roft_vio.bad_tracker COMMAND sh -c "$<TARGET_FILE:roft_vio> --tracker orb; echo rc=$?")

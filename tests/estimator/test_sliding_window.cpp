@@ -114,18 +114,49 @@ TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
   EstimatorParams p = sim_params(s);
   p.max_speed = 2 * peak_speed(s);  // armed, as the committed configs arm it; must not fire on a good run
   SlidingWindow<10> est(p);
-  // The solve's residual statistics (SolveStats::reprojection_*, imu_chi2_*), averaged over the run.
+  // The solve's residual statistics (SolveStats::reprojection_*, imu_chi2_*), averaged over the run;
+  // its median feature depth (SolveStats::depth_median_m) against the window's depths after the slide
+  // and those against the truth (the same features, z of their true point in their anchor's true camera).
   double reproj_median = 0, reproj_p90 = 0, imu_chi2_mean = 0;
+  double depth_vs_window = 0, depth_vs_truth = 0, depth_vs_truth_max = 0;  // relative: means, then a max
   int solves = 0;
+  const auto median = [](std::vector<double> v) {
+    auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    return *mid;
+  };
   const RunResult r = run(est, s, [&](std::size_t, const roft::frontend::FeatureFrame& f) {
     if (est.initialized() && est.last_solve().features > 0) {
       reproj_median += est.last_solve().reprojection_median_px;
       reproj_p90 += est.last_solve().reprojection_p90_px;
       imu_chi2_mean += est.last_solve().imu_chi2_mean;
+      std::vector<double> d_est, d_true;
+      for (const auto& [id, t] : est.features().tracks()) {
+        if (!t.has_depth() || !FeatureManager<10>::solvable(t)) continue;
+        const auto st = s.motion(1e-9 * static_cast<double>(est.state(t.start_frame).t_ns));
+        Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
+        T_w_b.linear() = st.q_w_b.toRotationMatrix();
+        T_w_b.translation() = st.p_w_b;
+        d_est.push_back(t.depth);
+        d_true.push_back(((T_w_b * s.T_b_c).inverse() * s.points[s.track_point[static_cast<std::size_t>(id)]]).z());
+      }
+      REQUIRE(d_est.size() > 20);
+      depth_vs_window += std::abs(est.last_solve().depth_median_m / median(d_est) - 1);
+      depth_vs_truth += std::abs(median(d_est) / median(d_true) - 1);
+      depth_vs_truth_max = std::max(depth_vs_truth_max, std::abs(median(d_est) / median(d_true) - 1));
       ++solves;
     }
     return f;
   });
+  depth_vs_window /= solves, depth_vs_truth /= solves;
+  std::printf("[noisy] median feature depth (mean over the solves): solve vs window after the slide %.2f %%, window "
+              "vs truth %.2f %% (max %.2f %%)\n", 100 * depth_vs_window, 100 * depth_vs_truth, 100 * depth_vs_truth_max);
+  // Measured 1.41 % and 0.95 % (max 19.5 %, in the first solves after the initialization). The slide
+  // re-anchors the oldest frame's features (their depth re-expressed on the next frame's ray) and gives the
+  // newest their first depth, so solve and window differ by a little; the window's depths carry its scale
+  // error (0.14 % over the first 2 s here) and 1 px of triangulation noise. Bounds at about twice the measured.
+  CHECK(depth_vs_window < 0.03);
+  CHECK(depth_vs_truth < 0.03);
   const Metrics m = evaluate(est, s, r, "noisy");
   REQUIRE(solves > 100);
   reproj_median /= solves, reproj_p90 /= solves, imu_chi2_mean /= solves;

@@ -159,6 +159,14 @@ struct SolveStats {
   /// IMU factors after the solve: the largest and the mean squared whitened residual (r^T r over the 15
   /// components; about 15 when the noise densities describe the IMU, less with VINS-Mono's inflated ones).
   double imu_chi2_max = 0, imu_chi2_mean = 0;
+  /// Median depth of the solved features in their anchor cameras, m (0 when there are none): the
+  /// scene's metric size as the window sees it (a scale gone wrong shows here, but not always clearly:
+  /// docs/estimator.md, failure detection).
+  double depth_median_m = 0;
+  /// The newest frame's keyframe decision (FeatureManager::last_decision()): its features already in the
+  /// window, and those of them with >= long_track_length observations (KeyframeDecision::tracked /
+  /// long_tracks): few long tracks means the newest frame is held by short tracks and the IMU.
+  int newest_tracked = 0, newest_long_tracks = 0;
   // The prior formed after this solve (prior_dim 0: none formed): tangent size, rank above eps, and the
   // extreme eigenvalues of its information H* before the clamp (PSD up to round-off is expected).
   int prior_dim = 0, prior_rank = 0;
@@ -666,6 +674,23 @@ class SlidingWindow {
     // At the solved values (marginalization does not change them), outside the timed solve.
     reprojection_stats(proj, inv);
     imu_stats(imu);
+    depth_stats(inv);
+    const KeyframeDecision& d = features_.last_decision();
+    stats_.newest_tracked = d.tracked;
+    stats_.newest_long_tracks = d.long_tracks;
+  }
+
+  /// stats_.depth_median_m: the median of 1 / inverse depth over the solved features.
+  void depth_stats(const Eigen::VectorXd& inv) {
+    std::vector<double> d;
+    d.reserve(static_cast<std::size_t>(inv.size()));
+    for (Eigen::Index i = 0; i < inv.size(); ++i)
+      if (inv[i] > 0) d.push_back(1.0 / inv[i]);
+    stats_.depth_median_m = 0;
+    if (d.empty()) return;
+    auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+    std::nth_element(d.begin(), mid, d.end());
+    stats_.depth_median_m = *mid;
   }
 
   /// stats_.imu_chi2_*: every IMU factor evaluated at the solved values.

@@ -76,6 +76,8 @@ struct FrameRecord {
   int solve_features = -1;
   double solve_reprojection_px = -1;  ///< median reprojection error after that solve (last_solve().reprojection_median_px)
   double solve_imu_chi2 = -1;         ///< largest IMU-factor r^T r after that solve (last_solve().imu_chi2_max)
+  double solve_depth_m = -1;          ///< median depth of the solved features, m (last_solve().depth_median_m)
+  int solve_long_tracks = -1;         ///< the frame's features with >= 4 window observations (last_solve().newest_long_tracks)
 };
 
 template <TrackerPolicy Tracker, EstimatorPolicy Estimator>
@@ -171,6 +173,8 @@ class Odometry {
           rec.solve_features = st.features;
           rec.solve_reprojection_px = st.reprojection_median_px;
           rec.solve_imu_chi2 = st.imu_chi2_max;
+          rec.solve_depth_m = st.depth_median_m;
+          rec.solve_long_tracks = st.newest_long_tracks;
         }
       }
       if (s) {
