@@ -46,6 +46,9 @@ keyframe_parallax: 10.0
 # roft's failure bound (not a VINS key): a newest state faster than this resets the estimator.
 # EuRoC's MAV flies at up to 2.3 m/s, the generator's aggressive presets at up to 3.2 m/s.
 max_speed: 6.0
+# roft's initialization check (not a VINS key): an attempt whose scale has a relative standard
+# deviation above this is refused and retried (docs/estimator.md, failure detection).
+init_max_scale_rel_std: 0.2
 
 # IMU
 acc_n: 0.08

@@ -33,6 +33,9 @@ keyframe_parallax: 10.0
 # roft's failure bound (not a VINS key): a newest state faster than this resets the estimator.
 # UMA-VI's hand-held sequences are walked (about 1-2 m/s); raise it for the car sequences.
 max_speed: 6.0
+# roft's initialization check (not a VINS key): an attempt whose scale has a relative standard
+# deviation above this is refused and retried (docs/estimator.md, failure detection).
+init_max_scale_rel_std: 0.2
 
 # IMU
 acc_n: 0.1

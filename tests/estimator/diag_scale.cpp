@@ -408,10 +408,11 @@ void init_only(unsigned seed0, unsigned seed1, double dur) {
     const auto& t = est.last_alignment_frames();
     const roft::test::window::InitQuality q = roft::test::window::init_quality(est, s);
     const double serr = q.scale_err, g_deg = q.gravity_deg;
-    std::printf("seed %u: init at %.2f s over %zu frames (%.2f s), scale %.4f (Sim3 %.2f %%), gravity %.3f deg, bg err %.4f rad/s\n",
+    std::printf("seed %u: init at %.2f s over %zu frames (%.2f s), scale %.4f (Sim3 %.2f %%, relative std %.2f %%, "
+                "residual rms %.4f), gravity %.3f deg, bg err %.4f rad/s\n",
                 seed, 1e-9 * static_cast<double>(t.back() - s.frames.front().timestamp_ns), t.size(),
-                1e-9 * static_cast<double>(t.back() - t[0]), ar.scale, 100 * serr, g_deg,
-                (ar.bg - truth_at(s, t[0]).bg).norm());
+                1e-9 * static_cast<double>(t.back() - t[0]), ar.scale, 100 * serr, 100 * ar.scale_rel_std,
+                ar.residual_rms, g_deg, (ar.bg - truth_at(s, t[0]).bg).norm());
     const roft::test::window::InitQuality w = roft::test::window::window_quality(est, s);
     std::printf("seed %u: after the first optimization (window of %d): Sim3 %.2f %%, shape RMSE %.4f m, gravity %.3f deg\n",
                 seed, est.frame_count(), 100 * w.scale_err, w.shape_rmse, w.gravity_deg);

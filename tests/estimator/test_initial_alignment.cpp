@@ -106,16 +106,26 @@ TEST_CASE("alignment recovers gyroscope bias, scale, gravity and velocities (noi
 }
 
 TEST_CASE("alignment with EuRoC-level IMU noise: scale within 5 %, gravity within 1 degree (20 windows)") {
-  double worst_scale = 0, worst_g = 0;
+  double worst_scale = 0, worst_g = 0, worst_std = 0, z2 = 0;
   for (unsigned seed = 1; seed <= 20; ++seed) {
     Window w = make_window(0.3 * seed, true, seed);
     const AlignmentResult r = visual_inertial_alignment(w.q_l_c, w.p_l_c, w.pre, euroc_T_b_c(), 9.81007);
     REQUIRE_MESSAGE(r.ok, r.why);
     worst_scale = std::max(worst_scale, std::abs(r.scale / w.scale - 1));
     worst_g = std::max(worst_g, angle_deg(r.g_l, w.g_l));
+    worst_std = std::max(worst_std, r.scale_rel_std);
+    z2 += std::pow((r.scale / w.scale - 1) / r.scale_rel_std, 2);
   }
+  const double z_rms = std::sqrt(z2 / 20);
   MESSAGE("noisy IMU, 20 windows: worst scale error " << 100 * worst_scale << " %, worst gravity direction " << worst_g
-                                                      << " deg");
+                                                      << " deg, largest relative scale std " << 100 * worst_std
+                                                      << " %, scale error / its std RMS " << z_rms);
+  // The scale's standard deviation is the size of its error, though optimistic: measured 3.5 here (noise-free
+  // structure; the unweighted fit takes the rows as independent, while an interval's preintegration errors
+  // are correlated and accumulate), 1.5 over 100 seeds of the 60 s MH_05 windows with 1 px tracks.
+  CHECK(z_rms > 0.3);
+  CHECK(z_rms < 6.0);
+  CHECK(worst_std < 0.5);  // all accepted
   CHECK(worst_scale < 0.05);
   CHECK(worst_g < 1.0);
 }
@@ -133,6 +143,20 @@ TEST_CASE("alignment says why it fails") {
   r = visual_inertial_alignment(w2.q_l_c, w2.p_l_c, w2.pre, euroc_T_b_c(), 20.0);
   CHECK_FALSE(r.ok);
   CHECK(r.why.find("gravity of") != std::string::npos);
+  // A structure that does not follow the motion (SfM positions off by as much as the window moves): the
+  // fit is poor and the scale undetermined.
+  Window w4 = make_window(0.7, false);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01(0, 1);
+  const double moved = (w4.p_l_c.back() - w4.p_l_c.front()).norm();
+  for (auto& p : w4.p_l_c) p += moved * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+  AlignmentParams lax;
+  lax.max_gravity_error = 100.0;  // let the scale check speak
+  r = visual_inertial_alignment(w4.q_l_c, w4.p_l_c, w4.pre, euroc_T_b_c(), 9.81007, lax);
+  MESSAGE("scrambled structure: " << (r.ok ? "accepted" : r.why) << ", relative scale std " << r.scale_rel_std);
+  CHECK_FALSE(r.ok);
+  CHECK(r.why.find("does not determine the scale") != std::string::npos);
+  CHECK(r.scale_rel_std > 0.5);
   // A mirrored structure (negative scale).
   Window w3 = make_window(0.7, false);
   for (auto& p : w3.p_l_c) p = -p;

@@ -46,6 +46,7 @@ TEST_CASE("the committed EuRoC config: camera and extrinsic as EuRoC's sensor.ya
   CHECK(c.td == 0.0);
   CHECK(c.keyframe_parallax == 10.0);
   CHECK(c.max_speed == 6.0);
+  CHECK(c.init_max_scale_rel_std == 0.2);
   CHECK(c.max_num_iterations == 8);
   CHECK(c.max_cnt == 150);
   CHECK(c.min_dist == 30.0);
@@ -101,6 +102,8 @@ TEST_CASE("bad configs are refused with the file, the field and the line") {
       {"td out of range", replace(euroc, R"(td: 0.0)", "td: 5.0"), "td' is 5.0, expected a value in [-1, 1]"},
       {"negative max_speed", replace(euroc, R"(max_speed: 6.0)", "max_speed: -1"),
        "max_speed' is -1, expected a value in [0, 10000]"},
+      {"negative init_max_scale_rel_std", replace(euroc, R"(init_max_scale_rel_std: 0.2)", "init_max_scale_rel_std: -0.1"),
+       "init_max_scale_rel_std' is -0.1, expected a value in [0, 1000000]"},
   };
   for (const auto& c : cases) {
     const std::string what = c.what;

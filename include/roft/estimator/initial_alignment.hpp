@@ -16,7 +16,14 @@
 //     -v_i + R_bi_l R_l_bj v_j - R_bi_l dt g_l                     = dv_ij.
 // Gyroscope bias: for each pair, 2 vec(dq_ij^-1 (R_l_bi^T R_l_bj)) = J_q_bg d_bg (least squares).
 // Refinement: g_l = g_norm g_hat + B w with B a basis of g_hat's tangent plane, 4 iterations.
-// Failures say why: too little excitation, a negative scale, gravity of the wrong magnitude.
+// Failures say why: too little excitation, a negative scale, gravity of the wrong magnitude, a scale
+// the window does not determine. The last is roft's addition (VINS-Mono accepts any s > 0): the refined
+// solve is a least-squares fit, so its scale has a standard deviation, sigma_s^2 = sigma^2 (A^T A)^-1_ss
+// with sigma^2 = r^T r / (rows - unknowns) (optimistic: the rows' errors are correlated); above
+// max_scale_rel_std x |s| the attempt is refused and the next window tried. Measured (docs/estimator.md,
+// failure detection): 1.0-5.9 % on 100 synthetic MH_05 windows (|error| / sigma_s RMS 1.5); 0.8-48 %
+// on the rendered sequences' accepted initializations, 100 % and 142 % for the two KLT textureless
+// ones that drifted away (3.3 m and 5.0 m ATE), and 23 % for the next attempt of one of them.
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -35,6 +42,10 @@ struct AlignmentParams {
   double min_excitation = 0.25;   ///< m/s^2: std of the mean accelerations over the window (VINS-Mono: 0.25); 0 disables
   double max_gravity_error = 0.5; ///< m/s^2: |g_l| from the linear solve vs g_norm (VINS-Mono: 0.5)
   int refine_iterations = 4;
+  /// The scale's standard deviation over |scale| above which the attempt fails (0 disables; roft's
+  /// addition, VINS-Mono has none). 0.2 (measured, docs/estimator.md): the synthetic windows stay below
+  /// 6 %, the rendered runs' good initializations mostly below 15 %; the refused ones were retried later.
+  double max_scale_rel_std = 0.2;
 };
 
 struct AlignmentResult {
@@ -47,6 +58,11 @@ struct AlignmentResult {
   std::vector<Eigen::Vector3d> p_l_b;            ///< body positions in frame l, metres (frame 0 at the origin)
   std::vector<Eigen::Vector3d> v_l;              ///< body velocities in frame l, m/s
   double excitation = 0;                         ///< m/s^2, the measure min_excitation bounds
+  /// The scale's standard deviation relative to |scale|, from the last linear solve as a least-squares
+  /// fit: sigma^2 (A^T A)^-1 with sigma^2 = r^T r / (rows - unknowns) (unweighted, as the solve); set
+  /// also when a scale check fails.
+  double scale_rel_std = 0;
+  double residual_rms = 0;                       ///< sqrt(r^T r / rows) of that solve (m and m/s mixed)
 };
 
 namespace internal {
@@ -105,7 +121,10 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
   }
 
   // Linear alignment; gravity either free (3 unknowns) or g_norm g_hat + B w (2 unknowns).
+  double rr = 0, scale_var = 0;  // the last solve's r^T r and the scale's variance (x units)
+  int rows = 0;
   const auto solve = [&](const Eigen::Vector3d* g_hat, Eigen::VectorXd& x) {
+    double bb = 0;
     const int ng = g_hat ? 2 : 3, N = 3 * n + ng + 1;
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(N, N);
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(N);
@@ -144,12 +163,37 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
       }
       H.block(3 * n, 3 * n, ng + 1, ng + 1) += AtA.block(6, 6, ng + 1, ng + 1);
       rhs.segment(3 * n, ng + 1) += Atb.segment(6, ng + 1);
+      bb += bi.squaredNorm();
     }
-    x = (1000.0 * H).ldlt().solve(1000.0 * rhs);
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(1000.0 * H);
+    x = ldlt.solve(1000.0 * rhs);
+    rows = 6 * (n - 1);
+    rr = std::max(0.0, bb - rhs.dot(x));
+    Eigen::VectorXd e = Eigen::VectorXd::Zero(N);
+    e(N - 1) = 1000.0;
+    scale_var = rows > N ? rr / (rows - N) * ldlt.solve(e)(N - 1) : 0.0;
     return B;
   };
 
   Eigen::VectorXd x;
+  // The scale (the last unknown, x units) and its standard deviation relative to |s|, from the last solve;
+  // a scale within max_scale_rel_std |s| of zero is reported as undetermined whatever its sign.
+  const auto scale_check = [&](double s, const char* which) {
+    r.scale = s;
+    r.scale_rel_std = std::sqrt(std::max(0.0, scale_var)) / 100.0 / std::abs(s);
+    r.residual_rms = std::sqrt(rr / std::max(rows, 1));
+    if (prm.max_scale_rel_std > 0 && !(r.scale_rel_std <= prm.max_scale_rel_std)) {
+      r.why = std::string("the window does not determine the scale: the ") + which + " found " + std::to_string(s) +
+              " with a relative standard deviation of " + std::to_string(r.scale_rel_std) + " (at most " +
+              std::to_string(prm.max_scale_rel_std) + " accepted)";
+      return false;
+    }
+    if (!(s > 0)) {
+      r.why = std::string("the ") + which + " found a non-positive scale (" + std::to_string(s) + ")";
+      return false;
+    }
+    return true;
+  };
   solve(nullptr, x);
   double s = x(3 * n + 3) / 100.0;
   Eigen::Vector3d g = x.segment<3>(3 * n);
@@ -158,21 +202,14 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
             std::to_string(g_norm) + ")";
     return r;
   }
-  if (!(s > 0)) {
-    r.why = "the linear alignment found a non-positive scale (" + std::to_string(s) + ")";
-    return r;
-  }
+  if (!scale_check(s, "linear alignment")) return r;
   for (int it = 0; it < prm.refine_iterations; ++it) {
     const Eigen::Vector3d g_hat = g.normalized();
     const Eigen::Matrix<double, 3, 2> B = solve(&g_hat, x);
     g = (g_norm * g_hat + B * x.segment<2>(3 * n)).normalized() * g_norm;
     s = x(3 * n + 2) / 100.0;
   }
-  if (!(s > 0)) {
-    r.why = "the gravity refinement found a non-positive scale (" + std::to_string(s) + ")";
-    return r;
-  }
-  r.scale = s;
+  if (!scale_check(s, "gravity refinement")) return r;
   r.g_l = g;
   r.q_l_b.resize(n);
   r.p_l_b.resize(n);

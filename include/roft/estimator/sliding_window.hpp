@@ -126,6 +126,7 @@ struct EstimatorParams {
     p.max_solver_time = c.max_solver_time;
     p.keyframe_parallax = c.keyframe_parallax;
     p.max_speed = c.max_speed;
+    p.alignment.max_scale_rel_std = c.init_max_scale_rel_std;
     return p;
   }
 };
@@ -492,7 +493,8 @@ class SlidingWindow {
     const TriangulationStats ts = triangulate_all(true);
     alignment_ = ar;
     alignment_t_ns_ = frame_t;
-    init_summary_ = "scale " + std::to_string(ar.scale) + " over " + std::to_string(frame_t.size()) + " frames, bg (" + std::to_string(ar.bg.x()) + ", " +
+    init_summary_ = "scale " + std::to_string(ar.scale) + " (relative std " + std::to_string(ar.scale_rel_std) +
+                    ", alignment residual rms " + std::to_string(ar.residual_rms) + ") over " + std::to_string(frame_t.size()) + " frames, bg (" + std::to_string(ar.bg.x()) + ", " +
                     std::to_string(ar.bg.y()) + ", " + std::to_string(ar.bg.z()) + ") rad/s, " +
                     std::to_string(ts.triangulated) + " features triangulated, " + std::to_string(ts.default_depth) +
                     " at the default depth";
