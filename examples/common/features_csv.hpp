@@ -4,6 +4,7 @@
 // with 17 significant digits, so a replay hands the estimator the same doubles the tracker did.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -57,8 +58,9 @@ inline std::map<std::int64_t, frontend::FeatureFrame> read_feature_csv(const std
               where + "field " + std::to_string(k + 1) + " (" + names[k] + ") is not a number or the row does not have 9 fields");
       c = end + (*end == ',');
     }
-    require(f[1] >= 0 && f[1] == static_cast<double>(static_cast<int>(f[1])), where + "id must be an integer >= 0");
-    require(f[8] >= 1 && f[8] == static_cast<double>(static_cast<int>(f[8])), where + "track_count must be an integer >= 1");
+    const auto is_int = [](double v, double lo) { return v >= lo && v <= 2147483647.0 && v == std::floor(v); };
+    require(is_int(f[1], 0), where + "id must be an integer in [0, 2^31)");
+    require(is_int(f[8], 1), where + "track_count must be an integer in [1, 2^31)");
     require(frames.empty() || t >= last_t, where + "timestamp " + std::to_string(t) + " is before the previous row's");
     last_t = t;
     frontend::FeatureFrame& fr = frames[t];
