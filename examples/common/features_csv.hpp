@@ -7,14 +7,15 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
 #include <map>
 #include <ostream>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "roft/core/error.hpp"
 #include "roft/frontend/feature_frame.hpp"
+#include "roft/io/internal/csv.hpp"
 
 namespace roft::examples {
 
@@ -31,32 +32,28 @@ inline void write_feature_rows(std::ostream& csv, std::int64_t t_ns, const front
 }
 
 /// Reads a features.csv (kFeaturesCsvHeader's columns) into its frames by timestamp, rows in file order.
-/// A frame in which the tracker had no feature has no row (and is absent here). Throws roft::Error
-/// naming the file and line: a wrong header, a row with other than 9 fields or a field that is not
-/// a number, a track_count < 1, timestamps going backwards, an id twice in one frame.
+/// A frame in which the tracker had no feature has no row (and is absent here). Parsed with io's CSV
+/// helpers (io/internal/csv.hpp: blank and '#' lines skipped). Throws roft::Error naming the file and
+/// line: a wrong header, a row with other than 9 fields or a field that is not a number, an id or
+/// track_count outside int's range, timestamps going backwards, an id twice in one frame.
 inline std::map<std::int64_t, frontend::FeatureFrame> read_feature_csv(const std::string& path) {
-  std::ifstream in(path);
-  require(static_cast<bool>(in), path + ": cannot open the features file");
-  std::string line;
+  namespace csv = io::internal;
+  const std::vector<csv::TextLine> lines = csv::read_data_lines(path);
   const std::string header = std::string(kFeaturesCsvHeader).substr(0, std::string(kFeaturesCsvHeader).size() - 1);
-  require(static_cast<bool>(std::getline(in, line)) && line == header,
-          path + ":1: expected the header '" + header + "'");
+  require(!lines.empty() && lines.front().text == header,
+          csv::where(path, lines.empty() ? 1 : lines.front().number) + ": expected the header '" + header + "'");
+  static const char* names[9] = {"timestamp_ns", "id", "u", "v", "x", "y", "vx", "vy", "track_count"};
   std::map<std::int64_t, frontend::FeatureFrame> frames;
   std::int64_t last_t = 0;
-  for (int ln = 2; std::getline(in, line); ++ln) {
-    if (line.empty()) continue;
-    const std::string where = path + ":" + std::to_string(ln) + ": ";
-    static const char* names[9] = {"timestamp_ns", "id", "u", "v", "x", "y", "vx", "vy", "track_count"};
-    double f[9];
+  for (std::size_t l = 1; l < lines.size(); ++l) {
+    const std::string where = csv::where(path, lines[l].number) + ": ";
+    const std::vector<std::string_view> fields = csv::split_fields(lines[l].text, ',');
+    require(fields.size() == 9, where + "expected 9 fields, got " + std::to_string(fields.size()));
     std::int64_t t = 0;
-    const char* c = line.c_str();
+    double f[9];
     for (int k = 0; k < 9; ++k) {
-      char* end = nullptr;
-      if (k == 0) t = std::strtoll(c, &end, 10);
-      else f[k] = std::strtod(c, &end);
-      require(end != c && (*end == ',' ? k < 8 : (*end == '\0' || *end == '\r') && k == 8),
-              where + "field " + std::to_string(k + 1) + " (" + names[k] + ") is not a number or the row does not have 9 fields");
-      c = end + (*end == ',');
+      const std::string err = k == 0 ? csv::parse_timestamp_ns(fields[0], t) : csv::parse_double(fields[k], f[k]);
+      require(err.empty(), where + "field " + std::to_string(k + 1) + " (" + names[k] + ") is not a number (" + err + ")");
     }
     const auto is_int = [](double v, double lo) { return v >= lo && v <= 2147483647.0 && v == std::floor(v); };
     require(is_int(f[1], 0), where + "id must be an integer in [0, 2^31)");
