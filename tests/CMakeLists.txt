@@ -31,7 +31,15 @@ function(roft_test name)
     ROFT_SHARED_DIR="${ROFT_SHARED_DIR}")
 endfunction()
 
-roft_test(test_core core/test_tensor.cpp)
+# A program's refusal of bad input or usage: SCRIPT runs under sh and passes when its output matches
+# MESSAGE (the file, line or field, and what was expected) and it exits with RC (1: bad input, 2: bad
+# usage; roft's examples' convention).
+function(roft_cli_error_test name rc message script)
+  add_test(NAME ${name} COMMAND sh -c "${script}; echo rc=$?")
+  set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "${message}.*rc=${rc}")
+endfunction()
+
+roft_test(test_core core/test_tensor.cpp core/test_quantile.cpp)
 add_test(NAME core COMMAND test_core)
 roft_test(test_raft raft/test_raft_small.cpp raft/test_raft_large.cpp raft/test_weights.cpp raft/test_layers.cpp
           raft/test_video.cpp)
@@ -104,16 +112,16 @@ if(TARGET roft_flow)
            COMMAND sh -c "$<TARGET_FILE:roft_flow> '${_euroc}/LK1.png' '${_euroc}/LK2.png' --iters 4 --out '${CMAKE_CURRENT_BINARY_DIR}/roft_flow.png' --flo '${CMAKE_CURRENT_BINARY_DIR}/roft_flow.flo' && test -s '${CMAKE_CURRENT_BINARY_DIR}/roft_flow.png' && test $(stat -c %s '${CMAKE_CURRENT_BINARY_DIR}/roft_flow.flo') -eq $((12 + 752 * 480 * 8))")
   add_test(NAME examples.roft_flow.help COMMAND roft_flow --help)
   set_tests_properties(examples.roft_flow.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_flow IMG1 IMG2")
-  add_test(NAME examples.roft_flow.missing_image COMMAND sh -c "$<TARGET_FILE:roft_flow> /nonexistent/a.png '${_urban}/frame11.png'; echo rc=$?")
-  set_tests_properties(examples.roft_flow.missing_image PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/a.png: no such image file.*rc=1")
-  add_test(NAME examples.roft_flow.unreadable_image COMMAND sh -c "$<TARGET_FILE:roft_flow> '${CMAKE_CURRENT_SOURCE_DIR}/main.cpp' '${_urban}/frame11.png'; echo rc=$?")
-  set_tests_properties(examples.roft_flow.unreadable_image PROPERTIES PASS_REGULAR_EXPRESSION "main.cpp: cannot decode image.*rc=1")
-  add_test(NAME examples.roft_flow.size_mismatch COMMAND sh -c "$<TARGET_FILE:roft_flow> '${_euroc}/LK1.png' '${_urban}/frame11.png'; echo rc=$?")
-  set_tests_properties(examples.roft_flow.size_mismatch PROPERTIES PASS_REGULAR_EXPRESSION "is 752x480 but .*frame11.png is 640x480.*rc=1")
-  add_test(NAME examples.roft_flow.bad_weights COMMAND sh -c "$<TARGET_FILE:roft_flow> '${_euroc}/LK1.png' '${_euroc}/LK2.png' --weights '${_urban}/flow10.flo'; echo rc=$?")
-  set_tests_properties(examples.roft_flow.bad_weights PROPERTIES PASS_REGULAR_EXPRESSION "flow10.flo: header length .* runs past the end.*rc=1")
-  add_test(NAME examples.roft_flow.bad_usage COMMAND sh -c "$<TARGET_FILE:roft_flow> a.png --iters x; echo rc=$?")
-  set_tests_properties(examples.roft_flow.bad_usage PROPERTIES PASS_REGULAR_EXPRESSION "--iters expects an integer >= 1, got 'x'.*rc=2")
+  roft_cli_error_test(examples.roft_flow.missing_image 1 "/nonexistent/a.png: no such image file"
+    "$<TARGET_FILE:roft_flow> /nonexistent/a.png '${_urban}/frame11.png'")
+  roft_cli_error_test(examples.roft_flow.unreadable_image 1 "main.cpp: cannot decode image"
+    "$<TARGET_FILE:roft_flow> '${CMAKE_CURRENT_SOURCE_DIR}/main.cpp' '${_urban}/frame11.png'")
+  roft_cli_error_test(examples.roft_flow.size_mismatch 1 "is 752x480 but .*frame11.png is 640x480"
+    "$<TARGET_FILE:roft_flow> '${_euroc}/LK1.png' '${_urban}/frame11.png'")
+  roft_cli_error_test(examples.roft_flow.bad_weights 1 "flow10.flo: header length .* runs past the end"
+    "$<TARGET_FILE:roft_flow> '${_euroc}/LK1.png' '${_euroc}/LK2.png' --weights '${_urban}/flow10.flo'")
+  roft_cli_error_test(examples.roft_flow.bad_usage 2 "--iters expects an integer >= 1, got 'x'"
+    "$<TARGET_FILE:roft_flow> a.png --iters x")
 endif()
 
 # roft_track on the committed V1_01 excerpt with both backends, and its errors.
@@ -128,12 +136,12 @@ if(TARGET roft_track)
   set_tests_properties(examples.roft_track.raft PROPERTIES PASS_REGULAR_EXPRESSION "raft-small scale 0.5, 3 iterations, rejector kdtree: 6 frames")
   add_test(NAME examples.roft_track.help COMMAND roft_track --help)
   set_tests_properties(examples.roft_track.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_track DATASET_DIR")
-  add_test(NAME examples.roft_track.missing_dataset COMMAND sh -c "$<TARGET_FILE:roft_track> /nonexistent/seq; echo rc=$?")
-  set_tests_properties(examples.roft_track.missing_dataset PROPERTIES PASS_REGULAR_EXPRESSION "/nonexistent/seq.*rc=1")
-  add_test(NAME examples.roft_track.bad_usage COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --flow sift; echo rc=$?")
-  set_tests_properties(examples.roft_track.bad_usage PROPERTIES PASS_REGULAR_EXPRESSION "--flow expects raft or klt, got 'sift'.*rc=2")
-  add_test(NAME examples.roft_track.bad_camera COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --camera cam7; echo rc=$?")
-  set_tests_properties(examples.roft_track.bad_camera PROPERTIES PASS_REGULAR_EXPRESSION "no camera folder 'cam7'.*rc=1")
+  roft_cli_error_test(examples.roft_track.missing_dataset 1 "/nonexistent/seq"
+    "$<TARGET_FILE:roft_track> /nonexistent/seq")
+  roft_cli_error_test(examples.roft_track.bad_usage 2 "--flow expects raft or klt, got 'sift'"
+    "$<TARGET_FILE:roft_track> '${_v101}' --flow sift")
+  roft_cli_error_test(examples.roft_track.bad_camera 1 "no camera folder 'cam7'"
+    "$<TARGET_FILE:roft_track> '${_v101}' --camera cam7")
 endif()
 if(TARGET tracker_eval)
   add_test(NAME bench.tracker_eval.smoke
@@ -205,32 +213,26 @@ if(TARGET roft_vio)
   add_test(NAME examples.roft_vio.replay
            COMMAND sh -c "rm -rf '${_vout}_rec' '${_vout}_rep' && $<TARGET_FILE:roft_vio> --tracker klt --frames 100 --features --out '${_vout}_rec' > /dev/null && $<TARGET_FILE:roft_vio> --frames 100 --replay '${_vout}_rec/features.csv' --out '${_vout}_rep' && cmp '${_vout}_rec/trajectory.csv' '${_vout}_rep/trajectory.csv' && cmp '${_vout}_rec/events.txt' '${_vout}_rep/events.txt' && echo replay identical")
   set_tests_properties(examples.roft_vio.replay PROPERTIES PASS_REGULAR_EXPRESSION "tracker replay.*replay identical")
-  add_test(NAME examples.roft_vio.replay_bad_header
-           COMMAND sh -c "printf 'timestamp_ns,id,u,v\\n' > '${_vout}_badhdr.csv' && $<TARGET_FILE:roft_vio> --replay '${_vout}_badhdr.csv' --out '${_vout}_bad'; echo rc=$?")
-  set_tests_properties(examples.roft_vio.replay_bad_header PROPERTIES PASS_REGULAR_EXPRESSION "_badhdr.csv:1: expected the header 'timestamp_ns,id,u,v,x,y,vx,vy,track_count'.*rc=1")
-  add_test(NAME examples.roft_vio.replay_bad_field
-           COMMAND sh -c "printf 'timestamp_ns,id,u,v,x,y,vx,vy,track_count\\n1403636579763555584,0,1,2,0.1,0.2,0,0,1\\n1403636579763555584,1,1,2,0.1,zero,0,0,1\\n' > '${_vout}_badfld.csv' && $<TARGET_FILE:roft_vio> --replay '${_vout}_badfld.csv' --out '${_vout}_bad'; echo rc=$?")
-  set_tests_properties(examples.roft_vio.replay_bad_field PROPERTIES PASS_REGULAR_EXPRESSION "_badfld.csv:3: field 6 \\(y\\) is not a number.*rc=1")
-  add_test(NAME examples.roft_vio.replay_other_dataset
-           COMMAND sh -c "printf 'timestamp_ns,id,u,v,x,y,vx,vy,track_count\\n17,0,1,2,0.1,0.2,0,0,1\\n' > '${_vout}_other.csv' && $<TARGET_FILE:roft_vio> --replay '${_vout}_other.csv' --out '${_vout}_bad'; echo rc=$?")
-  set_tests_properties(examples.roft_vio.replay_other_dataset PROPERTIES PASS_REGULAR_EXPRESSION "_other.csv: timestamp 17 is not an image of .*rc=1")
+  roft_cli_error_test(examples.roft_vio.replay_bad_header 1 "_badhdr.csv:1: expected the header 'timestamp_ns,id,u,v,x,y,vx,vy,track_count'"
+    "printf 'timestamp_ns,id,u,v\\n' > '${_vout}_badhdr.csv' && $<TARGET_FILE:roft_vio> --replay '${_vout}_badhdr.csv' --out '${_vout}_bad'")
+  roft_cli_error_test(examples.roft_vio.replay_bad_field 1 "_badfld.csv:3: field 6 \\(y\\) is not a number"
+    "printf 'timestamp_ns,id,u,v,x,y,vx,vy,track_count\\n1403636579763555584,0,1,2,0.1,0.2,0,0,1\\n1403636579763555584,1,1,2,0.1,zero,0,0,1\\n' > '${_vout}_badfld.csv' && $<TARGET_FILE:roft_vio> --replay '${_vout}_badfld.csv' --out '${_vout}_bad'")
+  roft_cli_error_test(examples.roft_vio.replay_other_dataset 1 "_other.csv: timestamp 17 is not an image of "
+    "printf 'timestamp_ns,id,u,v,x,y,vx,vy,track_count\\n17,0,1,2,0.1,0.2,0,0,1\\n' > '${_vout}_other.csv' && $<TARGET_FILE:roft_vio> --replay '${_vout}_other.csv' --out '${_vout}_bad'")
   add_test(NAME examples.roft_vio.help COMMAND roft_vio --help)
   set_tests_properties(examples.roft_vio.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_vio")
-  add_test(NAME examples.roft_vio.bad_tracker COMMAND sh -c "$<TARGET_FILE:roft_vio> --tracker orb; echo rc=$?")
-  set_tests_properties(examples.roft_vio.bad_tracker PROPERTIES PASS_REGULAR_EXPRESSION "--tracker expects raft or klt, got 'orb'.*rc=2")
-  add_test(NAME examples.roft_vio.bad_reanchor COMMAND sh -c "$<TARGET_FILE:roft_vio> --reanchor anchor; echo rc=$?")
-  set_tests_properties(examples.roft_vio.bad_reanchor PROPERTIES PASS_REGULAR_EXPRESSION "--reanchor expects depth or point, got 'anchor'.*rc=2")
-  add_test(NAME examples.roft_vio.bad_init_frames COMMAND sh -c "$<TARGET_FILE:roft_vio> --init-frames some; echo rc=$?")
-  set_tests_properties(examples.roft_vio.bad_init_frames PROPERTIES PASS_REGULAR_EXPRESSION "--init-frames expects window or all, got 'some'.*rc=2")
-  add_test(NAME examples.roft_vio.no_imu
-           COMMAND sh -c "rm -rf '${_vout}_noimu' && mkdir -p '${_vout}_noimu/mav0' && ln -s '${_mh01}/mav0/cam0' '${_vout}_noimu/mav0/cam0' && $<TARGET_FILE:roft_vio> --dataset '${_vout}_noimu' --out '${_vout}_noimu/out'; echo rc=$?")
-  set_tests_properties(examples.roft_vio.no_imu PROPERTIES PASS_REGULAR_EXPRESSION "imu0/data.csv: missing \\(imu0 is mandatory\\).*rc=1")
-  add_test(NAME examples.roft_vio.wrong_image_size
-           COMMAND sh -c "sed 's/^image_width: 752/image_width: 640/' '${PROJECT_SOURCE_DIR}/examples/config/euroc_mono_imu.yaml' > '${_vout}_640.yaml' && $<TARGET_FILE:roft_vio> --tracker klt --frames 3 --config '${_vout}_640.yaml' --out '${_vout}_640'; echo rc=$?")
-  set_tests_properties(examples.roft_vio.wrong_image_size PROPERTIES PASS_REGULAR_EXPRESSION "image is 752x480, the config .* says 640x480.*rc=1")
-  add_test(NAME examples.roft_vio.unsorted
-           COMMAND sh -c "rm -rf '${_vout}_unsorted' && mkdir -p '${_vout}_unsorted/mav0/cam0' && ln -s '${_mh01}/mav0/imu0' '${_vout}_unsorted/mav0/imu0' && ln -s '${_mh01}/mav0/cam0/data' '${_vout}_unsorted/mav0/cam0/data' && cp '${_mh01}/mav0/cam0/sensor.yaml' '${_vout}_unsorted/mav0/cam0/' && (sed -n 1p '${_mh01}/mav0/cam0/data.csv'; sed -n 3p '${_mh01}/mav0/cam0/data.csv'; sed -n 2p '${_mh01}/mav0/cam0/data.csv'; sed -n 4,20p '${_mh01}/mav0/cam0/data.csv') > '${_vout}_unsorted/mav0/cam0/data.csv' && $<TARGET_FILE:roft_vio> --dataset '${_vout}_unsorted' --out '${_vout}_unsorted/out'; echo rc=$?")
-  set_tests_properties(examples.roft_vio.unsorted PROPERTIES PASS_REGULAR_EXPRESSION "cam0/data.csv:3: .*rc=1")
+  roft_cli_error_test(examples.roft_vio.bad_tracker 2 "--tracker expects raft or klt, got 'orb'"
+    "$<TARGET_FILE:roft_vio> --tracker orb")
+  roft_cli_error_test(examples.roft_vio.bad_reanchor 2 "--reanchor expects depth or point, got 'anchor'"
+    "$<TARGET_FILE:roft_vio> --reanchor anchor")
+  roft_cli_error_test(examples.roft_vio.bad_init_frames 2 "--init-frames expects window or all, got 'some'"
+    "$<TARGET_FILE:roft_vio> --init-frames some")
+  roft_cli_error_test(examples.roft_vio.no_imu 1 "imu0/data.csv: missing \\(imu0 is mandatory\\)"
+    "rm -rf '${_vout}_noimu' && mkdir -p '${_vout}_noimu/mav0' && ln -s '${_mh01}/mav0/cam0' '${_vout}_noimu/mav0/cam0' && $<TARGET_FILE:roft_vio> --dataset '${_vout}_noimu' --out '${_vout}_noimu/out'")
+  roft_cli_error_test(examples.roft_vio.wrong_image_size 1 "image is 752x480, the config .* says 640x480"
+    "sed 's/^image_width: 752/image_width: 640/' '${PROJECT_SOURCE_DIR}/examples/config/euroc_mono_imu.yaml' > '${_vout}_640.yaml' && $<TARGET_FILE:roft_vio> --tracker klt --frames 3 --config '${_vout}_640.yaml' --out '${_vout}_640'")
+  roft_cli_error_test(examples.roft_vio.unsorted 1 "cam0/data.csv:3: "
+    "rm -rf '${_vout}_unsorted' && mkdir -p '${_vout}_unsorted/mav0/cam0' && ln -s '${_mh01}/mav0/imu0' '${_vout}_unsorted/mav0/imu0' && ln -s '${_mh01}/mav0/cam0/data' '${_vout}_unsorted/mav0/cam0/data' && cp '${_mh01}/mav0/cam0/sensor.yaml' '${_vout}_unsorted/mav0/cam0/' && (sed -n 1p '${_mh01}/mav0/cam0/data.csv'; sed -n 3p '${_mh01}/mav0/cam0/data.csv'; sed -n 2p '${_mh01}/mav0/cam0/data.csv'; sed -n 4,20p '${_mh01}/mav0/cam0/data.csv') > '${_vout}_unsorted/mav0/cam0/data.csv' && $<TARGET_FILE:roft_vio> --dataset '${_vout}_unsorted' --out '${_vout}_unsorted/out'")
 endif()
 # DIAGNOSTIC (issue 4's scale drift, docs/estimator.md): not a test and not built by default
 # (cmake --build ... --target diag_scale), run by hand (see the file's header).

@@ -40,7 +40,11 @@ equalize: 1
 flow_back: 0
 
 # Estimator
-max_solver_time: 0.04
+# VINS-Mono has 0.04 s: a wall-clock bound makes results depend on the machine's load (a KLT run
+# scored 0.009 m under load and 0.026 m alone on identical tracks, docs/estimator.md). roft's
+# configs bound the time far above any solve (an update takes 10-60 ms here, rarely 0.5 s), so only
+# max_num_iterations ends a solve and a run is reproducible.
+max_solver_time: 10.0
 max_num_iterations: 8
 keyframe_parallax: 10.0
 # roft's failure bound (not a VINS key): a newest state faster than this resets the estimator.

@@ -4,6 +4,7 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <random>
 
 #include "imu_synthetic.hpp"
@@ -163,5 +164,39 @@ TEST_CASE("alignment says why it fails") {
   r = visual_inertial_alignment(w3.q_l_c, w3.p_l_c, w3.pre, euroc_T_b_c(), 9.81007);
   CHECK_FALSE(r.ok);
   CHECK_THROWS_AS(visual_inertial_alignment({}, {}, w.pre, euroc_T_b_c(), 9.81), Error);
+}
+
+TEST_CASE("alignment: 3 frames fit exactly, so the scale check refuses them unless it is disabled") {
+  // 6 (n - 1) = 12 rows for 3 n + 4 = 13 (free gravity) and 3 n + 3 = 12 (refined) unknowns: no residual
+  // to estimate sigma^2 from. 4 frames (18 rows for 16 / 15 unknowns) are the fewest the check accepts.
+  const auto first = [](const Window& w, int n) {
+    Window c = w;
+    c.q_l_c.resize(static_cast<std::size_t>(n));
+    c.p_l_c.resize(static_cast<std::size_t>(n));
+    c.pre.erase(c.pre.begin() + (n - 1), c.pre.end());  // ImuPreintegration has no default constructor
+    return c;
+  };
+  Window w3 = first(make_window(0.7, false), 3);
+  AlignmentParams no_excitation_bound;
+  no_excitation_bound.min_excitation = 0;  // 3 frames have too few mean accelerations to measure it
+  AlignmentParams lax = no_excitation_bound;
+  lax.max_gravity_error = 100.0;  // 12 rows for 13 unknowns leave gravity free too: let the scale check speak
+  AlignmentResult r = visual_inertial_alignment(w3.q_l_c, w3.p_l_c, w3.pre, euroc_T_b_c(), 9.81007, lax);
+  CHECK_FALSE(r.ok);
+  CHECK(r.why.find("does not determine the scale") != std::string::npos);
+  CHECK(r.why.find("12 rows for 13 unknowns (3 frames)") != std::string::npos);
+  CHECK(std::isinf(r.scale_rel_std));
+  AlignmentParams unchecked = lax;
+  unchecked.max_scale_rel_std = 0;
+  w3 = first(make_window(0.7, false), 3);
+  r = visual_inertial_alignment(w3.q_l_c, w3.p_l_c, w3.pre, euroc_T_b_c(), 9.81007, unchecked);
+  CHECK(r.why.find("does not determine the scale") == std::string::npos);
+  Window w4 = first(make_window(0.7, false), 4);
+  r = visual_inertial_alignment(w4.q_l_c, w4.p_l_c, w4.pre, euroc_T_b_c(), 9.81007, no_excitation_bound);
+  MESSAGE("4 frames: " << (r.ok ? "accepted" : r.why) << ", scale " << r.scale << " (true " << w4.scale
+                       << "), relative std " << r.scale_rel_std);
+  CHECK(r.ok);
+  CHECK(std::isfinite(r.scale_rel_std));
+  CHECK(r.scale == doctest::Approx(w4.scale).epsilon(0.05));
 }
 }

@@ -2,6 +2,7 @@
 // imu_synthetic.hpp, IMU at 200 Hz, a camera at 20 Hz with EuRoC's cam0 intrinsics and T_BS, 300
 // points in a slab above the trajectory (the EuRoC camera looks along the body z axis).
 // Ceres brings glog, whose CHECK macro doctest.h must override: roft's headers come first.
+#include "roft/core/internal/quantile.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/io/euroc.hpp"
 #include "roft/sim/imu_synthesizer.hpp"
@@ -120,11 +121,7 @@ TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
   double reproj_median = 0, reproj_p90 = 0, imu_chi2_mean = 0;
   double depth_vs_window = 0, depth_vs_truth = 0, depth_vs_truth_max = 0;  // relative: means, then a max
   int solves = 0;
-  const auto median = [](std::vector<double> v) {
-    auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-    std::nth_element(v.begin(), mid, v.end());
-    return *mid;
-  };
+  const auto median = [](std::vector<double> v) { return roft::internal::quantile(v, 0.5); };  // as SolveStats'
   const RunResult r = run(est, s, [&](std::size_t, const roft::frontend::FeatureFrame& f) {
     if (est.initialized() && est.last_solve().features > 0) {
       reproj_median += est.last_solve().reprojection_median_px;

@@ -48,6 +48,8 @@ TEST_CASE("the committed EuRoC config: camera and extrinsic as EuRoC's sensor.ya
   CHECK(c.max_speed == 6.0);
   CHECK(c.init_max_scale_rel_std == 0.2);
   CHECK(c.max_num_iterations == 8);
+  // Not VINS-Mono's 0.04 s: a wall-clock bound makes runs load-dependent (docs/estimator.md, determinism).
+  CHECK(c.max_solver_time == 10.0);
   CHECK(c.max_cnt == 150);
   CHECK(c.min_dist == 30.0);
 }
@@ -62,6 +64,7 @@ TEST_CASE("the committed UMA-VI config (VINS-Fusion dialect, cam0_calib beside i
   CHECK(c.td == doctest::Approx(0.00534915928352496));
   CHECK(c.acc_n == 0.1);
   CHECK(c.gyr_w == 0.0001);
+  CHECK(c.max_solver_time == 10.0);
 }
 
 TEST_CASE("VINS-Mono's extrinsicRotation / extrinsicTranslation give the same T_b_c") {

@@ -20,7 +20,8 @@
 // the window does not determine. The last is roft's addition (VINS-Mono accepts any s > 0): the refined
 // solve is a least-squares fit, so its scale has a standard deviation, sigma_s^2 = sigma^2 (A^T A)^-1_ss
 // with sigma^2 = r^T r / (rows - unknowns) (optimistic: the rows' errors are correlated); above
-// max_scale_rel_std x |s| the attempt is refused and the next window tried. Measured (docs/estimator.md,
+// max_scale_rel_std x |s| the attempt is refused and the next window tried (3 frames fit exactly: no
+// sigma^2 to estimate, refused while the check is on). Measured (docs/estimator.md,
 // failure detection): 1.0-5.9 % on 100 synthetic MH_05 windows (|error| / sigma_s RMS 1.5); 0.8-48 %
 // on the rendered sequences' accepted initializations, 100 % and 142 % for the two KLT textureless
 // ones that drifted away (3.3 m and 5.0 m ATE), and 23 % for the next attempt of one of them.
@@ -30,6 +31,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -60,7 +62,8 @@ struct AlignmentResult {
   double excitation = 0;                         ///< m/s^2, the measure min_excitation bounds
   /// The scale's standard deviation relative to |scale|, from the last linear solve as a least-squares
   /// fit: sigma^2 (A^T A)^-1 with sigma^2 = r^T r / (rows - unknowns) (unweighted, as the solve); set
-  /// also when a scale check fails.
+  /// also when a scale check fails; infinity when rows <= unknowns (6 (n - 1) rows for 3 n + 4 or
+  /// 3 n + 3 unknowns: 3 frames fit exactly), which the check refuses unless it is disabled.
   double scale_rel_std = 0;
   double residual_rms = 0;                       ///< sqrt(r^T r / rows) of that solve (m and m/s mixed)
 };
@@ -122,7 +125,7 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
 
   // Linear alignment; gravity either free (3 unknowns) or g_norm g_hat + B w (2 unknowns).
   double rr = 0, scale_var = 0;  // the last solve's r^T r and the scale's variance (x units)
-  int rows = 0;
+  int rows = 0, unknowns = 0;
   const auto solve = [&](const Eigen::Vector3d* g_hat, Eigen::VectorXd& x) {
     double bb = 0;
     const int ng = g_hat ? 2 : 3, N = 3 * n + ng + 1;
@@ -168,6 +171,7 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(1000.0 * H);
     x = ldlt.solve(1000.0 * rhs);
     rows = 6 * (n - 1);
+    unknowns = N;
     rr = std::max(0.0, bb - rhs.dot(x));
     Eigen::VectorXd e = Eigen::VectorXd::Zero(N);
     e(N - 1) = 1000.0;
@@ -180,8 +184,18 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
   // a scale within max_scale_rel_std |s| of zero is reported as undetermined whatever its sign.
   const auto scale_check = [&](double s, const char* which) {
     r.scale = s;
-    r.scale_rel_std = std::sqrt(std::max(0.0, scale_var)) / 100.0 / std::abs(s);
     r.residual_rms = std::sqrt(rr / std::max(rows, 1));
+    if (rows <= unknowns) {  // n <= 3 (free gravity) or n <= 2: an exact fit, sigma^2 is not estimable
+      r.scale_rel_std = std::numeric_limits<double>::infinity();
+      if (prm.max_scale_rel_std > 0) {
+        r.why = std::string("the window does not determine the scale: the ") + which + " has " +
+                std::to_string(rows) + " rows for " + std::to_string(unknowns) + " unknowns (" + std::to_string(n) +
+                " frames), no redundancy to bound the scale's error (4 frames or more, or max_scale_rel_std 0)";
+        return false;
+      }
+    } else {
+      r.scale_rel_std = std::sqrt(std::max(0.0, scale_var)) / 100.0 / std::abs(s);
+    }
     if (prm.max_scale_rel_std > 0 && !(r.scale_rel_std <= prm.max_scale_rel_std)) {
       r.why = std::string("the window does not determine the scale: the ") + which + " found " + std::to_string(s) +
               " with a relative standard deviation of " + std::to_string(r.scale_rel_std) + " (at most " +

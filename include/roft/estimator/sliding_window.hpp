@@ -52,6 +52,7 @@
 #include <vector>
 
 #include "roft/core/error.hpp"
+#include "roft/core/internal/quantile.hpp"
 #include "roft/core/measurements.hpp"
 #include "roft/core/so3.hpp"
 #include "roft/estimator/feature_manager.hpp"
@@ -164,10 +165,9 @@ struct SolveStats {
   /// scene's metric size as the window sees it (a scale gone wrong shows here, but not always clearly:
   /// docs/estimator.md, failure detection).
   double depth_median_m = 0;
-  /// The newest frame's keyframe decision (FeatureManager::last_decision()): its features already in the
-  /// window, and those of them with >= long_track_length observations (KeyframeDecision::tracked /
-  /// long_tracks): few long tracks means the newest frame is held by short tracks and the IMU.
-  int newest_tracked = 0, newest_long_tracks = 0;
+  /// The newest frame's features with >= long_track_length observations (FeatureManager::last_decision(),
+  /// KeyframeDecision::long_tracks): few means the newest frame is held by short tracks and the IMU.
+  int newest_long_tracks = 0;
   // The prior formed after this solve (prior_dim 0: none formed): tangent size, rank above eps, and the
   // extreme eigenvalues of its information H* before the clamp (PSD up to round-off is expected).
   int prior_dim = 0, prior_rank = 0;
@@ -677,22 +677,18 @@ class SlidingWindow {
     reprojection_stats(proj, inv);
     imu_stats(imu);
     depth_stats(inv);
-    const KeyframeDecision& d = features_.last_decision();
-    stats_.newest_tracked = d.tracked;
-    stats_.newest_long_tracks = d.long_tracks;
+    stats_.newest_long_tracks = features_.last_decision().long_tracks;
   }
 
-  /// stats_.depth_median_m: the median of 1 / inverse depth over the solved features.
+  /// stats_.depth_median_m: the median of 1 / inverse depth over the solved features (the lower middle
+  /// of an even count, as reprojection_stats: roft::internal::quantile).
   void depth_stats(const Eigen::VectorXd& inv) {
     std::vector<double> d;
     d.reserve(static_cast<std::size_t>(inv.size()));
     for (Eigen::Index i = 0; i < inv.size(); ++i)
       if (inv[i] > 0) d.push_back(1.0 / inv[i]);
     stats_.depth_median_m = 0;
-    if (d.empty()) return;
-    auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
-    std::nth_element(d.begin(), mid, d.end());
-    stats_.depth_median_m = *mid;
+    if (!d.empty()) stats_.depth_median_m = roft::internal::quantile(d, 0.5);
   }
 
   /// stats_.imu_chi2_*: every IMU factor evaluated at the solved values.
@@ -724,13 +720,8 @@ class SlidingWindow {
     }
     stats_.reprojection_median_px = stats_.reprojection_p90_px = 0;
     if (e.empty()) return;
-    const auto at = [&](double q) {
-      auto it = e.begin() + static_cast<std::ptrdiff_t>(q * static_cast<double>(e.size() - 1));
-      std::nth_element(e.begin(), it, e.end());
-      return *it;
-    };
-    stats_.reprojection_median_px = at(0.5);
-    stats_.reprojection_p90_px = at(0.9);
+    stats_.reprojection_median_px = roft::internal::quantile(e, 0.5);
+    stats_.reprojection_p90_px = roft::internal::quantile(e, 0.9);
   }
 
   void finish_marginalization(std::unique_ptr<MarginalizationInfo> info,
