@@ -138,6 +138,21 @@ def generate_umavi(args, seed, preset):
     return out
 
 
+def config_value(config, key):
+    """A top-level scalar of a committed config (examples/config/CONFIG), as text; None if absent."""
+    for line in (ROOT / "examples" / "config" / config).read_text().splitlines():
+        if line.startswith(key + ":"):
+            return line.split(":", 1)[1].split("#", 1)[0].strip()
+    return None
+
+
+def config_summary(config):
+    """The estimator settings the report's numbers depend on beyond VINS-Mono's (docs/estimator.md)."""
+    return (f"`max_num_iterations` {config_value(config, 'max_num_iterations')}, `max_solver_time` "
+            f"{config_value(config, 'max_solver_time')} s, `init_max_scale_rel_std` "
+            f"{config_value(config, 'init_max_scale_rel_std')}")
+
+
 def read_tum(path):
     rows = []
     for line in open(path):
@@ -351,7 +366,7 @@ def report(args):
              f"{', '.join(f'{v:g}' for v in spans) or args.duration} s of each "
              "trajectory rendered by `roft_simulate` (752x480 at 20 Hz, IMU 200 Hz with EuRoC's noise; "
              f"`docs/simulator.md`), `roft_vio --reanchor {args.reanchor}` with `examples/config/euroc_mono_imu.yaml` "
-             "(10 Hz to the estimator), "
+             f"(10 Hz to the estimator; {config_summary('euroc_mono_imu.yaml')}), "
              "evaluated as evo does (`evo_ape euroc GT EST -a`, `evo_rpe euroc GT EST -a --delta 1 --delta_unit f`, "
              "translation, metres). Trackers: **RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
              "warm start, KD-tree motion rejector (the paper's Algorithm 1); **RAFT refined** = the same with "

@@ -185,7 +185,7 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
   const auto scale_check = [&](double s, const char* which) {
     r.scale = s;
     r.residual_rms = std::sqrt(rr / std::max(rows, 1));
-    if (rows <= unknowns) {  // n <= 3 (free gravity) or n <= 2: an exact fit, sigma^2 is not estimable
+    if (rows <= unknowns) {  // n <= 3, either gravity: an exact fit, sigma^2 is not estimable
       r.scale_rel_std = std::numeric_limits<double>::infinity();
       if (prm.max_scale_rel_std > 0) {
         r.why = std::string("the window does not determine the scale: the ") + which + " has " +
