@@ -223,12 +223,14 @@ if(TARGET roft_vio)
   # variant that changes nothing reproduces the run (same binary, same ATE to the digit), one that disables
   # the scale check still runs; a key the config lacks is refused by name.
   set(_rr ${CMAKE_CURRENT_BINARY_DIR}/replay_runs)
+  # The tool and the binary it replays with; RUNS OUT --set ... follow.
+  set(_replay_runs "'${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/bench/replay_runs.py' --build '$<TARGET_FILE_DIR:roft_vio>/..'")
   add_test(NAME bench.replay_runs
-           COMMAND sh -c "rm -rf '${_rr}' && mkdir -p '${_rr}/runs/s1/mh01' '${_rr}/data/s1' && ln -s '${_mh01}' '${_rr}/data/s1/mh01' && $<TARGET_FILE:roft_vio> --tracker klt --features --dataset '${_mh01}' --out '${_rr}/runs/s1/mh01/klt' > /dev/null && '${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/bench/replay_runs.py' '${_rr}/runs' '${_rr}/same' --set max_num_iterations=8 --build '$<TARGET_FILE_DIR:roft_vio>/..' --data '${_rr}/data' && '${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/bench/replay_runs.py' '${_rr}/runs' '${_rr}/nocheck' --set init_max_scale_rel_std=0 --build '$<TARGET_FILE_DIR:roft_vio>/..' --data '${_rr}/data' && test -s '${_rr}/nocheck/s1/mh01/klt/metrics.json'")
+           COMMAND sh -c "rm -rf '${_rr}' && mkdir -p '${_rr}/runs/s1/mh01' '${_rr}/data/s1' && ln -s '${_mh01}' '${_rr}/data/s1/mh01' && $<TARGET_FILE:roft_vio> --tracker klt --features --dataset '${_mh01}' --out '${_rr}/runs/s1/mh01/klt' > /dev/null && ${_replay_runs} '${_rr}/runs' '${_rr}/same' --set max_num_iterations=8 --data '${_rr}/data' && ${_replay_runs} '${_rr}/runs' '${_rr}/nocheck' --set init_max_scale_rel_std=0 --data '${_rr}/data' && test -s '${_rr}/nocheck/s1/mh01/klt/metrics.json'")
   set_tests_properties(bench.replay_runs PROPERTIES PASS_REGULAR_EXPRESSION
     "1 runs replayed: 0 changed.*1 runs replayed")
   roft_cli_error_test(bench.replay_runs.bad_key 1 "euroc_mono_imu.yaml: no top-level key 'max_iterations' to --set"
-    "'${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/bench/replay_runs.py' '${CMAKE_CURRENT_SOURCE_DIR}' '${_rr}/bad' --set max_iterations=3 --build '$<TARGET_FILE_DIR:roft_vio>/..'")
+    "${_replay_runs} '${CMAKE_CURRENT_SOURCE_DIR}' '${_rr}/bad' --set max_iterations=3")
   add_test(NAME examples.roft_vio.help COMMAND roft_vio --help)
   set_tests_properties(examples.roft_vio.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_vio")
   roft_cli_error_test(examples.roft_vio.bad_tracker 2 "--tracker expects raft or klt, got 'orb'"

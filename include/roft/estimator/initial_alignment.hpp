@@ -124,8 +124,9 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
   }
 
   // Linear alignment; gravity either free (3 unknowns) or g_norm g_hat + B w (2 unknowns).
-  double rr = 0, scale_var = 0;  // the last solve's r^T r and the scale's variance (x units)
-  int rows = 0, unknowns = 0;
+  double rr = 0, scale_var = 0;  // the last solve's r^T r and the scale's variance (x units; inf: not estimable)
+  const int rows = 6 * (n - 1);
+  int unknowns = 0;                // of the last solve
   const auto solve = [&](const Eigen::Vector3d* g_hat, Eigen::VectorXd& x) {
     double bb = 0;
     const int ng = g_hat ? 2 : 3, N = 3 * n + ng + 1;
@@ -170,12 +171,11 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
     }
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(1000.0 * H);
     x = ldlt.solve(1000.0 * rhs);
-    rows = 6 * (n - 1);
     unknowns = N;
     rr = std::max(0.0, bb - rhs.dot(x));
     Eigen::VectorXd e = Eigen::VectorXd::Zero(N);
     e(N - 1) = 1000.0;
-    scale_var = rows > N ? rr / (rows - N) * ldlt.solve(e)(N - 1) : 0.0;
+    scale_var = rows > N ? rr / (rows - N) * ldlt.solve(e)(N - 1) : std::numeric_limits<double>::infinity();
     return B;
   };
 
@@ -184,17 +184,13 @@ inline AlignmentResult visual_inertial_alignment(const std::vector<Eigen::Quater
   // a scale within max_scale_rel_std |s| of zero is reported as undetermined whatever its sign.
   const auto scale_check = [&](double s, const char* which) {
     r.scale = s;
-    r.residual_rms = std::sqrt(rr / std::max(rows, 1));
-    if (rows <= unknowns) {  // n <= 3, either gravity: an exact fit, sigma^2 is not estimable
-      r.scale_rel_std = std::numeric_limits<double>::infinity();
-      if (prm.max_scale_rel_std > 0) {
-        r.why = std::string("the window does not determine the scale: the ") + which + " has " +
-                std::to_string(rows) + " rows for " + std::to_string(unknowns) + " unknowns (" + std::to_string(n) +
-                " frames), no redundancy to bound the scale's error (4 frames or more, or max_scale_rel_std 0)";
-        return false;
-      }
-    } else {
-      r.scale_rel_std = std::sqrt(std::max(0.0, scale_var)) / 100.0 / std::abs(s);
+    r.residual_rms = std::sqrt(rr / rows);
+    r.scale_rel_std = std::sqrt(std::max(0.0, scale_var)) / 100.0 / std::abs(s);
+    if (rows <= unknowns && prm.max_scale_rel_std > 0) {  // n <= 3, either gravity: an exact fit
+      r.why = std::string("the window does not determine the scale: the ") + which + " has " +
+              std::to_string(rows) + " rows for " + std::to_string(unknowns) + " unknowns (" + std::to_string(n) +
+              " frames), no redundancy to bound the scale's error (4 frames or more, or max_scale_rel_std 0)";
+      return false;
     }
     if (prm.max_scale_rel_std > 0 && !(r.scale_rel_std <= prm.max_scale_rel_std)) {
       r.why = std::string("the window does not determine the scale: the ") + which + " found " + std::to_string(s) +

@@ -494,7 +494,8 @@ class SlidingWindow {
     alignment_ = ar;
     alignment_t_ns_ = frame_t;
     init_summary_ = "scale " + std::to_string(ar.scale) + " (relative std " + std::to_string(ar.scale_rel_std) +
-                    ", alignment residual rms " + std::to_string(ar.residual_rms) + ") over " + std::to_string(frame_t.size()) + " frames, bg (" + std::to_string(ar.bg.x()) + ", " +
+                    ", alignment residual rms " + std::to_string(ar.residual_rms) + ") over " +
+                    std::to_string(frame_t.size()) + " frames, bg (" + std::to_string(ar.bg.x()) + ", " +
                     std::to_string(ar.bg.y()) + ", " + std::to_string(ar.bg.z()) + ") rad/s, " +
                     std::to_string(ts.triangulated) + " features triangulated, " + std::to_string(ts.default_depth) +
                     " at the default depth";
