@@ -10,7 +10,6 @@ option(ROFT_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
 option(ROFT_BUILD_BENCHMARKS "Build the Google Benchmark targets" ${PROJECT_IS_TOP_LEVEL})
 option(ROFT_NATIVE "Compile roft's own tests, examples and benchmarks with -march=native" ON)
 set(ROFT_TORCH_TESTS "AUTO" CACHE STRING "Tests that run Debian's PyTorch (/usr/bin/python3): ON, OFF or AUTO")
-set(ROFT_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "The project's shared/ data folder (checkpoints)")
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)

@@ -13,7 +13,8 @@ target_compile_definitions(realtime_modes PRIVATE ROFT_DATA_DIR="${PROJECT_SOURC
 
 add_executable(tracker_eval tracker_eval.cpp)
 target_link_libraries(tracker_eval PRIVATE roft::roft roft_build_flags)
-target_compile_definitions(tracker_eval PRIVATE ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
+target_compile_definitions(tracker_eval PRIVATE ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights"
+                                                ROFT_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 
 add_executable(bench_estimator bench_estimator.cpp)
 target_link_libraries(bench_estimator PRIVATE roft::roft roft_build_flags benchmark::benchmark)

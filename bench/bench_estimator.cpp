@@ -127,7 +127,8 @@ struct WindowRunner {
   std::unique_ptr<SlidingWindow<10>> est;
   std::size_t frame = 0, next_imu = 0;
 
-  explicit WindowRunner(double keyframe_parallax) {
+  WindowRunner(double keyframe_parallax, int eigen_threads) {
+    params.eigen_threads = eigen_threads;  // EstimatorParams' default 1; 0: Eigen's OpenMP default
     params.T_b_c = sim.T_b_c;
     params.noise = ImuNoise::euroc_vins_mono();
     params.g_norm = 9.81007;
@@ -151,9 +152,7 @@ struct WindowRunner {
 };
 
 void BM_SlidingWindowAddFrame(benchmark::State& state) {
-  const int saved_threads = Eigen::nbThreads();
-  if (state.range(1) > 0) Eigen::setNbThreads(static_cast<int>(state.range(1)));
-  WindowRunner r(static_cast<double>(state.range(0)));
+  WindowRunner r(static_cast<double>(state.range(0)), static_cast<int>(state.range(1)));
   double solve = 0, marg = 0, features = 0, iterations = 0, blocks = 0, marg_old = 0;
   int n = 0;
   for (auto _ : state) {
@@ -182,7 +181,6 @@ void BM_SlidingWindowAddFrame(benchmark::State& state) {
     state.counters["prior_formed"] = marg_old / n;  // fraction of solves that marginalized (formed a prior)
   }
   state.counters["states"] = n;
-  Eigen::setNbThreads(saved_threads);
 }
 BENCHMARK(BM_SlidingWindowAddFrame)
     ->ArgNames({"parallax", "eigen_threads"})

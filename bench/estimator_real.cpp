@@ -7,8 +7,8 @@
 // --init-frames: the frames the initialization's visual-inertial alignment runs over
 // (EstimatorParams::init_all_frames): the window's (default) or every frame since its oldest (VINS-Mono).
 //
-// SEQUENCE_DIR is an EuRoC/ASL folder with ground truth (the project's
-// shared/data/euroc/MH_01_excerpt: 15 s of hand-held excitation, then 15 s standing still).
+// SEQUENCE_DIR is an EuRoC/ASL folder with ground truth (the bundled tests/data/euroc/MH_01_10s:
+// 10 s of hand-held excitation; the 30 s MH_01 window of docs/estimator.md adds 15 s standing still).
 // Runs FeatureTracker (KLT + CLAHE + F-RANSAC by default, VINS-Mono's front end; or RAFT-small at
 // scale 0.5, 6 iterations, KD-tree rejector) into SlidingWindow<10>, then reports:
 //   initialization: when, and the events before it;
@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "../examples/common/cli.hpp"
+#include "../examples/common/logging.hpp"
 #include "../examples/common/progress.hpp"
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/estimator/sliding_window.hpp"
@@ -96,6 +97,7 @@ Run run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg,
 }  // namespace
 
 int main(int argc, char** argv) {
+  examples::init_logging(argv[0]);
   const examples::Cli cli("estimator_real", kUsage);
   std::string dir, config = ROFT_SOURCE_DIR "/examples/config/euroc_mono_imu.yaml", flow = "klt", out;
   int frames = 1 << 30;

@@ -22,8 +22,9 @@ It shares no code with roft. Run with Debian's /usr/bin/python3 (numpy).
 
   evo_reference.py GT EST [--align se3|sim3|scale|none] [--origin] [--delta D] [--delta-unit f|m] ...
       prints one JSON object with roft_eval --json's keys
-  evo_reference.py --compare ROFT_EVAL --shared SHARED_DIR [--rtol 1e-9] [--markdown]
-      runs both on the peer trajectories of SHARED_DIR/data/peers in several settings, compares
+  evo_reference.py --compare ROFT_EVAL [--data DATA_DIR] [--rtol 1e-9] [--markdown]
+      runs both on the peer trajectories of DATA_DIR/peers (default: the project's tests/data) against
+      the ground truth of DATA_DIR/euroc/groundtruth in several settings, compares
       every statistic, prints a table; exit status 1 on any difference beyond rtol
 """
 import argparse
@@ -199,20 +200,17 @@ def evaluate(gt_path, est_path, align_mode="se3", origin=False, delta=1.0, delta
 
 # --- the cross-check ------------------------------------------------------------------------
 
-def peer_pairs(shared):
-    d = os.path.join(shared, "data")
-    vins = os.path.join(d, "peers", "vins_mono_rpg")
+def peer_pairs(data):
+    gt = os.path.join(data, "euroc", "groundtruth")
+    vins = os.path.join(data, "peers", "vins_mono_rpg")
+    evo = os.path.join(data, "peers", "evo")
     return [
-        ("VINS-Mono MH_05", os.path.join(d, "euroc", "groundtruth", "MH_05_difficult.csv"),
-         os.path.join(vins, "MH_05_stamped_traj_estimate.txt")),
-        ("VINS-Mono V2_03", os.path.join(d, "euroc", "groundtruth", "V2_03_difficult.csv"),
-         os.path.join(vins, "V2_03_stamped_traj_estimate.txt")),
-        ("VINS-Mono MH_01 (30 s window)", os.path.join(d, "euroc", "MH_01_excerpt", "groundtruth.tum"),
+        ("VINS-Mono MH_05", os.path.join(gt, "MH_05_difficult.csv"), os.path.join(vins, "MH_05_stamped_traj_estimate.txt")),
+        ("VINS-Mono V2_03", os.path.join(gt, "V2_03_difficult.csv"), os.path.join(vins, "V2_03_stamped_traj_estimate.txt")),
+        ("VINS-Mono MH_01 (30 s window)", os.path.join(gt, "MH_01_excerpt_30s.tum"),
          os.path.join(vins, "MH_01_stamped_traj_estimate.txt")),
-        ("evo's V102 pair", os.path.join(d, "peers", "evo", "V102_groundtruth.csv"),
-         os.path.join(d, "peers", "evo", "V102.txt")),
-        ("OpenVINS V1_01", os.path.join(d, "euroc", "groundtruth", "V1_01_easy.csv"),
-         os.path.join(d, "peers", "evo", "V101_openvins.txt")),
+        ("evo's V102 pair", os.path.join(evo, "V102_groundtruth.csv"), os.path.join(evo, "V102.txt")),
+        ("OpenVINS V1_01", os.path.join(gt, "V1_01_easy.csv"), os.path.join(evo, "V101_openvins.txt")),
     ]
 
 
@@ -231,9 +229,9 @@ KEYS = ["ate_rmse", "ate_mean", "ate_median", "ate_std", "ate_min", "ate_max", "
         "rpe_median", "rpe_std", "rpe_min", "rpe_max", "rpe_sse", "scale"]
 
 
-def compare(binary, shared, rtol, markdown):
+def compare(binary, data, rtol, markdown):
     worst, failures, rows = 0.0, [], []
-    for label, gt, est in peer_pairs(shared):
+    for label, gt, est in peer_pairs(data):
         for sname, kwargs, flags in SETTINGS:
             ref = evaluate(gt, est, **kwargs)
             proc = subprocess.run([binary, gt, est, "--json"] + flags, capture_output=True, text=True)
@@ -285,12 +283,12 @@ def main():
     ap.add_argument("--t-max-diff", type=float, default=0.01)
     ap.add_argument("--t-offset", type=float, default=0.0)
     ap.add_argument("--compare", metavar="ROFT_EVAL")
-    ap.add_argument("--shared", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared"))
+    ap.add_argument("--data", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "data"))
     ap.add_argument("--rtol", type=float, default=1e-9)
     ap.add_argument("--markdown", action="store_true")
     a = ap.parse_args()
     if a.compare:
-        return compare(a.compare, a.shared, a.rtol, a.markdown)
+        return compare(a.compare, a.data, a.rtol, a.markdown)
     if not a.gt or not a.est:
         ap.error("GT and EST are required (or --compare)")
     print(json.dumps(evaluate(a.gt, a.est, a.align, a.origin, a.delta, a.delta_unit, a.all_pairs, a.pairs_from_reference,

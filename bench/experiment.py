@@ -9,7 +9,7 @@
         [--reanchor depth|point] [--runs sim_data/exp_runs_REANCHOR]
 
 For every seed, trajectory and preset it renders the sequence if it is missing (roft_simulate
---preset P --trajectory ../shared/data/euroc/groundtruth/SEQ.csv --seed S --duration D --depth on),
+--preset P --trajectory tests/data/euroc/groundtruth/SEQ.csv --seed S --duration D --depth on),
 runs roft_vio with each tracker (raft: the paper's RAFT tracker, RAFT-small at scale 0.5 with 6
 iterations; raft-refined: the same with flow::RefinedFlow; klt: VINS-Mono's KLT front end) with
 examples/config/euroc_mono_imu.yaml, scores the tracks against the rendered ground truth
@@ -76,7 +76,7 @@ def generate(args, seed, seq, preset):
         check_duration(out, args.duration)
         return out
     out.mkdir(parents=True, exist_ok=True)
-    gt = ROOT.parent / "shared" / "data" / "euroc" / "groundtruth" / f"{seq}.csv"
+    gt = ROOT / "tests" / "data" / "euroc" / "groundtruth" / f"{seq}.csv"
     t = time.time()
     rc = sh([Path(args.build) / "examples" / "roft_simulate", "--preset", preset, "--trajectory", gt, "--seed", seed,
              "--duration", args.duration, "--depth", "on", "--out", out], out / "simulate.log")
@@ -234,7 +234,7 @@ def real_tracker_stats(args):
     if not out.exists() and not args.report_only:
         exe = Path(args.build) / "bench" / "tracker_eval"
         env = dict(os.environ, OMP_NUM_THREADS="1")
-        r = subprocess.run([str(exe), str(ROOT.parent / "shared" / "data" / "euroc"), "--sections", "seq,temporal"],
+        r = subprocess.run([str(exe), str(ROOT / "tests" / "data" / "euroc"), "--sections", "seq,temporal"],
                            capture_output=True, text=True, env=env)
         if r.returncode != 0:
             raise SystemExit(f"{exe} failed ({r.returncode}): {r.stderr.strip()[-500:]}")
@@ -437,7 +437,8 @@ def report(args):
     real = real_tracker_stats(args)
     if real is not None:
         L.append("## Real EuRoC: the trackers on V1_01 and MH_01 (`bench/tracker_eval --sections seq,temporal`)\n")
-        L.append("The same two trackers on real images (the project's `shared/data/euroc` excerpts; one thread, "
+        L.append("The same two trackers on real images (the project's committed excerpts in `tests/data/euroc`: V1_01's first 40 "
+                 "frames, MH_01's first 200; one thread, "
                  "other jobs sharing the machine): V1_01 end to end (the MAV on the ground), and MH_01's moving "
                  "camera, every consecutive pair with >= 1 cm baseline checked against the epipolar geometry of the "
                  "ground-truth relative pose (Sampson distance, undistorted px), as recorded and with the image gain "

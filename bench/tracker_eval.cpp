@@ -1,10 +1,11 @@
 // tracker_eval — the feature tracker's proof on real EuRoC data, RAFT vs KLT side by side.
 //
-//   tracker_eval EUROC_DIR [--sections seq,stereo,temporal] [--stereo-pairs N] [--frames N]
+//   tracker_eval [EUROC_DIR] [--sections seq,stereo,temporal] [--stereo-pairs N] [--frames N]
 //                [--v1-01 DIR] [--mh-01 DIR] [--raft-scale S] [--raft-iters N]
 //
-// EUROC_DIR holds V1_01_micro/ and MH_01_excerpt/ (the project's shared/data/euroc); --v1-01 and
-// --mh-01 name other folders (ctest runs a quick version on the committed tests/data/euroc/V1_01_mini).
+// EUROC_DIR holds V1_01_mini/ and MH_01_10s/ (default: the project's committed tests/data/euroc: 40
+// frames of V1_01 with 20 of cam1, 200 frames of MH_01); --v1-01 and --mh-01 name other folders (a
+// full EuRoC sequence, for instance; ctest runs a quick version).
 //   seq       both trackers end to end on V1_01: tracks alive per frame, mean track length, ms/frame.
 //   stereo    cam0 -> cam1 correspondences at GFTT corners of cam0 must satisfy the calibrated
 //             stereo epipolar constraint: median Sampson distance (undistorted pixels), the share
@@ -334,7 +335,7 @@ void section_temporal(const Options& o) {
 }  // namespace
 
 const char* kUsage =
-    "usage: tracker_eval EUROC_DIR [--sections seq,stereo,temporal] [--stereo-pairs N] [--frames N]\n"
+    "usage: tracker_eval [EUROC_DIR] [--sections seq,stereo,temporal] [--stereo-pairs N] [--frames N]\n"
     "                    [--v1-01 DIR] [--mh-01 DIR] [--raft-scale S] [--raft-iters N]\n";
 
 int main(int argc, char** argv) {
@@ -374,10 +375,10 @@ int main(int argc, char** argv) {
       pos.push_back(s);
     }
   }
-  if (pos.size() != 1) cli.usage_error("expected one EuRoC folder, got " + std::to_string(pos.size()) + " arguments");
-  o.root = pos[0];
-  if (o.v101.empty()) o.v101 = o.root + "/V1_01_micro";
-  if (o.mh01.empty()) o.mh01 = o.root + "/MH_01_excerpt";
+  if (pos.size() > 1) cli.usage_error("expected at most one EuRoC folder, got " + std::to_string(pos.size()) + " arguments");
+  o.root = pos.empty() ? std::string(ROFT_DATA_DIR "/euroc") : pos[0];
+  if (o.v101.empty()) o.v101 = o.root + "/V1_01_mini";
+  if (o.mh01.empty()) o.mh01 = o.root + "/MH_01_10s";
   try {
     if (o.sections.count("seq")) section_seq(o);
     if (o.sections.count("stereo")) section_stereo(o);

@@ -22,6 +22,7 @@
 #include "common/cli.hpp"
 #include "common/features_csv.hpp"
 #include "common/progress.hpp"
+#include "common/warnings.hpp"
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/frontend.hpp"
 #include "roft/io/euroc.hpp"
@@ -256,8 +257,10 @@ int main(int argc, char** argv) {
   try {
     if (a.threads > 0) omp_set_num_threads(a.threads);
     roft::io::ReadPolicy policy;
-    policy.on_warning = [](const std::string& w) { std::cerr << "roft_track: warning: " << w << "\n"; };
+    std::vector<std::string> warnings;
+    policy.on_warning = [&](const std::string& w) { warnings.push_back(w); };
     const roft::io::EurocDataset ds = roft::io::read_euroc(a.dataset, policy);
+    roft::examples::print_warnings("roft_track", warnings);
     const roft::io::CameraStream* stream = ds.camera(a.camera);
     if (!stream) throw roft::Error(ds.root + ": no camera folder '" + a.camera + "'");
     if (stream->images.empty()) throw roft::Error(ds.root + "/" + a.camera + ": no images");

@@ -55,7 +55,9 @@
 
 #include "common/cli.hpp"
 #include "common/features_csv.hpp"
+#include "common/logging.hpp"
 #include "common/progress.hpp"
+#include "common/warnings.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/eval/evaluate.hpp"
 #include "roft/eval/plot.hpp"
@@ -231,6 +233,7 @@ void write_outputs(const Result& r, const io::EurocDataset& ds, const Options& o
 }  // namespace
 
 int main(int argc, char** argv) {
+  examples::init_logging(argv[0]);
   const examples::Cli cli("roft_vio", kUsage);
   Options o;
   for (int i = 1; i < argc; ++i) {
@@ -270,7 +273,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> warnings;
     policy.on_warning = [&](const std::string& w) { warnings.push_back(w); };
     const io::EurocDataset ds = io::read_euroc(o.dataset, policy);
-    for (const auto& w : warnings) std::fprintf(stderr, "roft_vio: warning: %s\n", w.c_str());
+    examples::print_warnings("roft_vio", warnings);
     const io::VinsConfig cfg = io::read_vins_config(o.config);
     const Camera cam = cfg.camera<Camera>();
     std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s%s\n", ds.root.c_str(),

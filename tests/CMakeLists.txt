@@ -27,8 +27,7 @@ function(roft_test name)
   target_compile_definitions(${name} PRIVATE
     ROFT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights"
-    ROFT_GENERATED_DIR="${ROFT_GENERATED_DIR}"
-    ROFT_SHARED_DIR="${ROFT_SHARED_DIR}")
+    ROFT_GENERATED_DIR="${ROFT_GENERATED_DIR}")
 endfunction()
 
 # A program's refusal of bad input or usage: SCRIPT runs under sh and passes when its output matches
@@ -39,7 +38,7 @@ function(roft_cli_error_test name rc message script)
   set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "${message}.*rc=${rc}")
 endfunction()
 
-roft_test(test_core core/test_tensor.cpp core/test_quantile.cpp)
+roft_test(test_core core/test_tensor.cpp core/test_quantile.cpp core/test_eigen_threads.cpp)
 add_test(NAME core COMMAND test_core)
 roft_test(test_raft raft/test_raft_small.cpp raft/test_raft_large.cpp raft/test_weights.cpp raft/test_layers.cpp
           raft/test_video.cpp)
@@ -81,23 +80,25 @@ if(_torch)
   set_tests_properties(raft.large PROPERTIES FIXTURES_REQUIRED raft_large_reference)
 endif()
 
-# From the checkpoint to the flow, afresh: convert ../shared's RAFT-small, regenerate the PyTorch
-# references with it, and run the RAFT-small suite on both (the committed files must not be needed).
+# From the checkpoint to the flow, afresh: convert the official RAFT-small checkpoint (weights/raft-small.pth),
+# regenerate the PyTorch references with it, and run the RAFT-small suite on both (the committed
+# references and converted weights are checked, not trusted).
 if(_torch)
-  if(NOT EXISTS ${ROFT_SHARED_DIR}/weights/raft-small.pth)
-    message(FATAL_ERROR "roft: ROFT_TORCH_TESTS needs the checkpoints in ROFT_SHARED_DIR (${ROFT_SHARED_DIR}/weights); "
-                        "set -DROFT_SHARED_DIR=... or -DROFT_TORCH_TESTS=OFF")
-  endif()
+  set(_checkpoint ${PROJECT_SOURCE_DIR}/weights/raft-small.pth)
   add_test(NAME weights_tools.converter COMMAND ${ROFT_PYTHON} ${PROJECT_SOURCE_DIR}/weights_tools/test_weights_tools.py)
-  set_tests_properties(weights_tools.converter PROPERTIES ENVIRONMENT "ROFT_SHARED_DIR=${ROFT_SHARED_DIR}")
   set(_small ${ROFT_GENERATED_DIR}/small)
   add_test(NAME weights_tools.make_small_reference
-           COMMAND sh -c "mkdir -p '${_small}' && '${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/weights_tools/convert_checkpoint.py' '${ROFT_SHARED_DIR}/weights/raft-small.pth' '${_small}/raft-small.safetensors' && '${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/weights_tools/make_reference.py' small --weights '${_small}/raft-small.safetensors' --data '${CMAKE_CURRENT_SOURCE_DIR}/data' --out '${_small}'")
+           COMMAND sh -c "mkdir -p '${_small}' && '${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/weights_tools/convert_checkpoint.py' '${_checkpoint}' '${_small}/raft-small.safetensors' && '${ROFT_PYTHON}' '${PROJECT_SOURCE_DIR}/weights_tools/make_reference.py' small --weights '${_small}/raft-small.safetensors' --data '${CMAKE_CURRENT_SOURCE_DIR}/data' --out '${_small}'")
   set_tests_properties(weights_tools.make_small_reference PROPERTIES FIXTURES_SETUP raft_small_reference)
   add_test(NAME raft.small.regenerated COMMAND test_raft --test-suite=raft_small)
   set_tests_properties(raft.small.regenerated PROPERTIES FIXTURES_REQUIRED raft_small_reference
     ENVIRONMENT "ROFT_SMALL_WEIGHTS=${_small}/raft-small.safetensors;ROFT_SMALL_REF_DIR=${_small}")
 endif()
+
+# A clone stands alone: no code, build or test file reaches outside it for data (scripts/check_self_contained.sh;
+# .ci/run proves it on a bare clone).
+add_test(NAME repo.self_contained COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_self_contained.sh)
+set_tests_properties(repo.self_contained PROPERTIES PASS_REGULAR_EXPRESSION "self-contained: no file")
 
 # The installed package works for a user's project (find_package(roft CONFIG REQUIRED)).
 add_test(NAME install.consumer
@@ -134,6 +135,11 @@ if(TARGET roft_track)
   add_test(NAME examples.roft_track.raft
            COMMAND sh -c "rm -rf '${_tout}_raft' && $<TARGET_FILE:roft_track> '${_v101}' --flow raft --frames 6 --iters 3 --no-images --out '${_tout}_raft' && test $(wc -l < '${_tout}_raft/features.csv') -gt 800")
   set_tests_properties(examples.roft_track.raft PROPERTIES PASS_REGULAR_EXPRESSION "raft-small scale 0.5, 3 iterations, rejector kdtree: 6 frames")
+  # The excerpt's cam1/data.csv names 20 images that are missing: one warning line for the file, with the count.
+  add_test(NAME examples.roft_track.warnings
+           COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --flow klt --frames 2 --no-images --out '${_tout}_warn' 2>&1 | tee '${_tout}_warn.log' && echo warning_lines=$(grep -c 'warning:' '${_tout}_warn.log')")
+  set_tests_properties(examples.roft_track.warnings PROPERTIES PASS_REGULAR_EXPRESSION
+    "roft_track: warning: [^\n]*/cam1/data.csv:[0-9]+: image [^\n]* does not exist; row skipped \\(and 19 more in this file\\).*warning_lines=1\n")
   add_test(NAME examples.roft_track.help COMMAND roft_track --help)
   set_tests_properties(examples.roft_track.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_track DATASET_DIR")
   roft_cli_error_test(examples.roft_track.missing_dataset 1 "/nonexistent/seq"
@@ -150,10 +156,10 @@ if(TARGET tracker_eval)
   set_tests_properties(bench.tracker_eval.smoke PROPERTIES PASS_REGULAR_EXPRESSION "\\| as recorded \\| RAFT-small 12 it \\| [0-9]+ \\| 9[0-9]\\.[0-9] % \\| 0\\.[0-3]")
 endif()
 
-# The estimator on real EuRoC MH_01 with KLT tracks against ground truth (needs shared/'s excerpt;
-# the first 15 s: excitation, initialization and tracking). VINS-Mono scores 0.004 m on the window.
-if(TARGET estimator_real AND EXISTS ${ROFT_SHARED_DIR}/data/euroc/MH_01_excerpt)
-  add_test(NAME bench.estimator_real.mh01 COMMAND estimator_real ${ROFT_SHARED_DIR}/data/euroc/MH_01_excerpt --frames 300)
+# The estimator on the bundled real EuRoC MH_01 excerpt (10 s of hand-held excitation) with KLT tracks
+# against ground truth: initialization and tracking. VINS-Mono scores 0.004-0.005 m on this window.
+if(TARGET estimator_real)
+  add_test(NAME bench.estimator_real.mh01 COMMAND estimator_real ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/MH_01_10s)
   set_tests_properties(bench.estimator_real.mh01 PROPERTIES
     PASS_REGULAR_EXPRESSION "ATE \\(SE3\\) 0\\.0[0-2][0-9]* m .*Sim3 scale 0\\.9[5-9]|ATE \\(SE3\\) 0\\.0[0-2][0-9]* m .*Sim3 scale 1\\.0[0-4]")
 endif()
@@ -209,6 +215,10 @@ if(TARGET roft_vio)
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames 120 --out ${_vout}_raft)
   set_tests_properties(examples.roft_vio.raft PROPERTIES PASS_REGULAR_EXPRESSION
     "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  # What a user reads: no glog preamble, no Ceres warnings for the initialization's expected failed
+  # steps (reported as events), no reader warnings on the bundled excerpt.
+  set_tests_properties(examples.roft_vio.raft examples.roft_vio.klt PROPERTIES FAIL_REGULAR_EXPRESSION
+    "InitGoogleLogging|Linear solver failure|warning:")
   # --replay: the estimator alone on a recorded features.csv reproduces the tracked run bit for bit.
   add_test(NAME examples.roft_vio.replay
            COMMAND sh -c "rm -rf '${_vout}_rec' '${_vout}_rep' && $<TARGET_FILE:roft_vio> --tracker klt --frames 100 --features --out '${_vout}_rec' > /dev/null && $<TARGET_FILE:roft_vio> --frames 100 --replay '${_vout}_rec/features.csv' --out '${_vout}_rep' && cmp '${_vout}_rec/trajectory.csv' '${_vout}_rep/trajectory.csv' && cmp '${_vout}_rec/events.txt' '${_vout}_rep/events.txt' && echo replay identical")

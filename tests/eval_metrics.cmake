@@ -32,13 +32,13 @@ if(TARGET roft_eval)
 endif()
 
 # The numbers against an independent numpy implementation of evo's definitions (bench/evo_reference.py)
-# on the peer trajectories of shared/ (VINS-Mono on EuRoC, evo's own test pair, OpenVINS): 1e-9 relative.
-if(TARGET roft_eval AND EXISTS ${ROFT_SHARED_DIR}/data/peers/evo/V102.txt)
+# on the committed peer trajectories (tests/data/peers: VINS-Mono on EuRoC, evo's own test pair, OpenVINS): 1e-9 relative.
+if(TARGET roft_eval)
   execute_process(COMMAND ${ROFT_PYTHON} -c "import numpy" RESULT_VARIABLE _numpy_rc OUTPUT_QUIET ERROR_QUIET)
   if(_numpy_rc EQUAL 0)
     add_test(NAME eval.vs_numpy
              COMMAND ${ROFT_PYTHON} ${PROJECT_SOURCE_DIR}/bench/evo_reference.py --compare $<TARGET_FILE:roft_eval>
-                     --shared ${ROFT_SHARED_DIR} --rtol 1e-9)
+                     --data ${CMAKE_CURRENT_SOURCE_DIR}/data --rtol 1e-9)
   else()
     message(STATUS "roft: ${ROFT_PYTHON} lacks numpy; eval.vs_numpy is not registered")
   endif()

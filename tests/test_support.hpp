@@ -25,21 +25,6 @@ inline std::string weights_dir() { return ROFT_WEIGHTS_DIR; }
 /// References generated at test time by weights_tools/make_reference.py (ctest fixture).
 inline std::string generated_dir() { return ROFT_GENERATED_DIR; }
 
-/// The project's shared/ folder (real data a clone does not carry): the ROFT_SHARED_DIR environment
-/// variable, else the ROFT_SHARED_DIR define (CMake's cache entry), else ../shared beside the
-/// source tree; "" if none holds data/euroc. Tests that need it skip with a message when "".
-inline std::string shared_dir() {
-  std::string d;
-  if (const char* e = std::getenv("ROFT_SHARED_DIR"); e && *e) d = e;
-#ifdef ROFT_SHARED_DIR
-  if (d.empty()) d = ROFT_SHARED_DIR;
-#endif
-  if (d.empty()) d = data_dir() + "/../../../shared";
-  std::error_code ec;
-  namespace fs = std::filesystem;
-  return fs::is_directory(fs::path(d) / "data" / "euroc", ec) ? fs::path(d).lexically_normal().string() : "";
-}
-
 /// A whole file as bytes ("" if it cannot be read).
 inline std::string read_text(const std::filesystem::path& p) {
   std::ifstream f(p, std::ios::binary);

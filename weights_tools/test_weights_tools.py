@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Tests of the checkpoint converter (run by ctest as weights_tools.converter).
 
-Needs Debian's python3-torch and the checkpoints in ROFT_SHARED_DIR/weights (default ../shared).
+Needs Debian's python3-torch; reads the official checkpoint committed as weights/raft-small.pth.
 """
 import collections
 import os
@@ -15,14 +15,12 @@ import torch
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-SHARED = os.environ.get("ROFT_SHARED_DIR", os.path.join(ROOT, "..", "shared"))
 sys.path.insert(0, HERE)
 import convert_checkpoint  # noqa: E402
 import roft_weights  # noqa: E402
 from torchvision.models.optical_flow import raft_small  # noqa: E402
 
-OFFICIAL = os.path.join(SHARED, "weights", "raft-small.pth")
-CHAIRS = os.path.join(SHARED, "weights", "raft-chairs-small.pth")
+OFFICIAL = os.path.join(ROOT, "weights", "raft-small.pth")
 COMMITTED = os.path.join(ROOT, "weights", "raft-small.safetensors")
 
 
@@ -48,10 +46,23 @@ class ConverterTest(unittest.TestCase):
         self.assertEqual(meta["source_sha256"], "c7d41b9cc88442bb8aa911dbb33086dac55a226394b142937ff22d5578717332")
 
     def test_zip_checkpoint(self):
-        self.assertEqual(convert_checkpoint.convert(CHAIRS, self.out("c.safetensors")), "raft-small")
-        c, _ = roft_weights.read_safetensors(self.out("c.safetensors"))
+        # torch.save's zip format (PyTorch >= 1.6; the official file is the legacy format), princeton-vl
+        # keys, other values: the official tensors with seeded noise on every convolution kernel (the
+        # norms keep their values: princeton-vl stores some twice and the twins must agree), so a
+        # converter that read the wrong file or kept stale values would fail.
+        sd = torch.load(OFFICIAL, map_location="cpu")
+        g = torch.Generator().manual_seed(7)
+        noisy = collections.OrderedDict((k, v + torch.randn(v.shape, generator=g) if v.dim() == 4 else v)
+                                        for k, v in sd.items())
+        torch.save(noisy, self.out("zip.pth"))
+        with open(self.out("zip.pth"), "rb") as f:
+            self.assertEqual(f.read(2), b"PK", "torch.save did not write the zip format")
+        self.assertEqual(convert_checkpoint.convert(self.out("zip.pth"), self.out("c.safetensors")), "raft-small")
+        c, meta = roft_weights.read_safetensors(self.out("c.safetensors"))
         o, _ = roft_weights.read_safetensors(COMMITTED)
         self.assertEqual(list(c), list(o))
+        self.assertEqual(meta["source_layout"], "princeton-vl")
+        self.assertTrue(np.array_equal(c["fnet.conv1.weight"], noisy["module.fnet.conv1.weight"].numpy()))
         self.assertFalse(np.array_equal(c["fnet.conv1.weight"], o["fnet.conv1.weight"]))
 
     def test_torchvision_layout_gives_the_same_tensors(self):

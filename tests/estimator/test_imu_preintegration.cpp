@@ -28,7 +28,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <map>
 #include <random>
 #include <string>
@@ -52,7 +51,6 @@ using Matrix15 = ImuPreintegration::Matrix15;
 
 namespace {
 
-using test::shared_dir;
 using test::contains;
 
 const Eigen::Vector3d kGravity(0, 0, -9.81);
@@ -441,7 +439,7 @@ TEST_SUITE("estimator") {
   // (r_p, r_θ, r_v), weighted by the propagated covariance: NEES = rᵀ P⁻¹ r, 9 on average if the
   // noise model and the ground truth were both exact.
   //
-  // Measured (40 s, shared data; the committed 20 s slice within 30%): neither configuration
+  // Measured (the committed 20 s slice; the 40 s it was cut from within 30 %): neither configuration
   // reaches 9. VINS-Mono's config in VINS-Mono's model: mean NEES 78 (0.05 s) to 215 (0.5 s), i.e.
   // its σ would need ×3 to ×5; Kalibr's datasheet densities, continuous_time: 230 to 600 (σ ×5 to
   // ×8); Kalibr's values in VINS-Mono's model: ~1e5 (400 = 2/Δt times more, the discretization
@@ -465,12 +463,7 @@ TEST_SUITE("estimator") {
     struct Source {
       std::string name, dir;
     };
-    std::vector<Source> sources = {{"committed 20 s slice", std::string(ROFT_TEST_DATA_DIR) + "/estimator/V1_02_imu_slice/mav0"}};
-    const std::string shared = shared_dir() + "/data/euroc/V1_02_imu/mav0";
-    if (std::filesystem::exists(shared + "/imu0/data.csv"))
-      sources.push_back({"shared V1_02_imu (40 s)", shared});
-    else
-      MESSAGE("shared data not found at " << shared << " (set ROFT_SHARED_DIR); only the committed slice is used");
+    const std::vector<Source> sources = {{"committed 20 s slice", std::string(ROFT_TEST_DATA_DIR) + "/estimator/V1_02_imu_slice/mav0"}};
 
     struct Setting {
       const char* name;

@@ -1,4 +1,4 @@
-// EuRoC/ASL and TUM readers: the committed real excerpt, the shared sequences when reachable, and
+// EuRoC/ASL and TUM readers: the committed real excerpts, ground truth and peer trajectories, and
 // one test per kind of defect, each written into a temporary copy of the real files (every error
 // must be a roft::Error naming the file and the line; every skipped row a warning that does).
 #include <doctest/doctest.h>
@@ -22,7 +22,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using test::shared_dir;
 using test::read_text;
 using test::error_of;
 using test::contains;
@@ -208,72 +207,60 @@ TEST_SUITE("io_datasets") {
     CHECK(lines_of(captured.str()).size() == 20);
   }
 
-  TEST_CASE("euroc: the shared sequences (MH_01_excerpt, V1_01_micro, V1_02_imu, peers' TUM files)") {
-    const std::string shared = shared_dir();
-    if (shared.empty()) {
-      MESSAGE("skipped: no shared/ folder (set ROFT_SHARED_DIR)");
-      return;
-    }
-    const std::string e = shared + "/data/euroc";
+  TEST_CASE("euroc: the committed MH_01 excerpt, full-sequence ground truth and peers' TUM files") {
+    const std::string d = test::data_dir();
     {
-      const auto ds = io::read_euroc(e + "/MH_01_excerpt");
+      const auto ds = io::read_euroc(d + "/euroc/MH_01_10s");
       CHECK(ds.warnings.empty());
-      REQUIRE(ds.cameras.size() == 2);
-      REQUIRE(ds.cameras[0].images.size() == 600);
+      REQUIRE(ds.cameras.size() == 1);
+      REQUIRE(ds.cameras[0].images.size() == 200);
       CHECK(ds.cameras[0].images.front().t_ns == 1403636584763555584);
-      CHECK(ds.cameras[0].images.back().t_ns == 1403636614713555456);
-      CHECK(ds.cameras[1].images.size() == 40);
-      REQUIRE(ds.imu.size() == 7200);
-      CHECK(ds.imu[0].t_ns == 1403636580003559936);
-      CHECK(ds.imu[0].gyro.x() == 0.0328121899);
-      CHECK(ds.imu[0].acc.z() == -3.2280222917);
-      CHECK(ds.groundtruth_path == e + "/MH_01_excerpt/groundtruth.tum");
-      REQUIRE(ds.groundtruth.size() == 7033);
-      const GroundTruthState& g = ds.groundtruth[0];
-      CHECK(g.t_ns == 1403636580838560000);  // "1403636580.83856", exactly
-      CHECK_FALSE(g.has_velocity_bias);
-      CHECK(g.v_w_b.isZero());
-      CHECK(g.p_w_b == Eigen::Vector3d(4.688319, -1.786938, 0.783338));
-      CHECK(g.q_w_b.coeffs().isApprox(Eigen::Vector4d(-0.153029, -0.827383, -0.082152, 0.534108), 1e-5));
-      CHECK(ds.groundtruth.back().t_ns == 1403636615998560000);
+      CHECK(ds.cameras[0].images.back().t_ns == 1403636594713555456);
+      REQUIRE(ds.imu.size() == 2290);
+      CHECK(ds.imu[0].t_ns == 1403636583763559936);
+      CHECK(ds.imu[0].gyro.x() == 0.0523598776);
+      CHECK(ds.imu[0].acc.z() == -4.3557870417);
+      CHECK(ds.groundtruth_path == d + "/euroc/MH_01_10s/groundtruth.tum");
+      REQUIRE(ds.groundtruth.size() == 2290);
+      CHECK(ds.groundtruth[0].t_ns == 1403636583763560000);  // "1403636583.76356", exactly
+      CHECK_FALSE(ds.groundtruth[0].has_velocity_bias);
+      CHECK(ds.groundtruth[0].p_w_b == Eigen::Vector3d(4.704289, -1.764755, 0.778351));
+      // The file's quaternion (norm 1 + 1.2e-5, six decimals), normalized by the reader.
+      CHECK(ds.groundtruth[0].q_w_b.coeffs().isApprox(Eigen::Vector4d(-0.168396, -0.814859, -0.099678, 0.545651).normalized(), 1e-12));
+      CHECK(ds.groundtruth.back().t_ns == 1403636595208560000);
       CHECK(strictly_increasing(ds.groundtruth));
       CHECK(strictly_increasing(ds.imu));
     }
     {
-      const auto ds = io::read_euroc(e + "/V1_01_micro");
-      CHECK(ds.cameras[0].images.size() == 95);
-      CHECK(ds.cameras[1].images.size() == 20);
-      CHECK(ds.warnings.size() == 79);  // 99 cam1 rows, 20 images kept
-      CHECK(ds.groundtruth.size() == 95);
-      CHECK(ds.imu.size() > 29000);
+      // The 30 s window's ground truth (TUM, body frame, 200 Hz) the VINS-Mono peer run is scored on.
+      const auto t = io::read_tum_trajectory(d + "/euroc/groundtruth/MH_01_excerpt_30s.tum");
+      REQUIRE(t.size() == 7033);
+      CHECK(t.front().t_ns == 1403636580838560000);
+      CHECK(t.back().t_ns == 1403636615998560000);
     }
     {
-      const std::string v = e + "/V1_02_imu/mav0";
-      const auto imu = io::read_imu_csv(v + "/imu0/data.csv");
-      CHECK(imu.size() == 7999);
-      CHECK(imu[0].t_ns == 1403715523912140000);
-      const auto gt = io::read_euroc_groundtruth_csv(v + "/gt0/data.csv");
-      REQUIRE(gt.size() == 3340);
-      CHECK(gt[0].t_ns == 1403715524922140000);
+      const auto gt = io::read_euroc_groundtruth_csv(d + "/euroc/groundtruth/V1_01_easy.csv");
+      CHECK(gt.size() == 2895);
       CHECK(gt[0].has_velocity_bias);
-      CHECK(gt[0].ba.isApprox(Eigen::Vector3d(-0.013337, 0.103464, 0.093086), 1e-15));
-      // No cameras: read_euroc names what is missing.
-      CHECK_THROWS_WITH_AS(io::read_euroc(e + "/V1_02_imu"), contains(v + "/cam0: missing"), Error);
+      for (const char* name : {"MH_05_difficult.csv", "V1_03_difficult.csv", "V2_03_difficult.csv"}) {
+        const auto g = io::read_euroc_groundtruth_csv(d + "/euroc/groundtruth/" + name);
+        CHECK_MESSAGE(g.size() > 20000, name);  // whole sequences at 200 Hz
+        CHECK(strictly_increasing(g));
+      }
     }
-    CHECK(io::read_euroc_groundtruth_csv(e + "/groundtruth/V1_01_easy.csv").size() == 2895);
     {
       // TUM files with scientific-notation seconds, converted exactly.
-      const auto t = io::read_tum_trajectory(shared + "/data/peers/vins_mono_rpg/MH_01_stamped_traj_estimate.txt");
+      const auto t = io::read_tum_trajectory(d + "/peers/vins_mono_rpg/MH_01_stamped_traj_estimate.txt");
       REQUIRE(!t.empty());
       CHECK(t[0].t_ns == 1403636579763555527);
       CHECK(t[0].q_w_b.w() == 1.0);
       // evo's own V102.txt repeats 4 timestamps (lines 433, 684, 736, 788): the later rows are skipped.
       std::vector<std::string> w;
-      const auto v102 = io::read_tum_trajectory(shared + "/data/peers/evo/V102.txt", {}, &w);
+      const std::string v102_path = d + "/peers/evo/V102.txt";
+      const auto v102 = io::read_tum_trajectory(v102_path, {}, &w);
       CHECK(v102[0].t_ns == 1403715529112143517);
       REQUIRE(w.size() == 4);
-      CHECK(w[0] == shared + "/data/peers/evo/V102.txt:433: duplicate timestamp 1403715572212143183 (already at line "
-                             "432); later row skipped");
+      CHECK(w[0] == v102_path + ":433: duplicate timestamp 1403715572212143183 (already at line 432); later row skipped");
       CHECK(strictly_increasing(v102));
     }
   }

@@ -19,13 +19,7 @@ inline std::string scratch_dir() { return ROFT_SIM_SCRATCH_DIR; }
 /// EuRoC cam0's sensor.yaml (intrinsics, distortion, T_BS).
 inline std::string euroc_cam0_yaml() { return project_data_dir() + "/euroc/V1_01_mini/mav0/cam0/sensor.yaml"; }
 
-/// A ground-truth CSV of ../shared (full EuRoC sequences), "" when shared/ is absent.
-inline std::string shared_groundtruth(const std::string& name) {
-  const std::string d = roft::test::shared_dir();
-  if (d.empty()) return "";
-  const std::string p = d + "/data/euroc/groundtruth/" + name;
-  std::error_code ec;
-  return std::filesystem::is_regular_file(p, ec) ? p : "";
-}
+/// A committed full-sequence EuRoC ground truth (tests/data/euroc/groundtruth/NAME, ASL 17 columns).
+inline std::string euroc_groundtruth(const std::string& name) { return project_data_dir() + "/euroc/groundtruth/" + name; }
 
 }  // namespace roft::test::sim

@@ -118,16 +118,12 @@ TEST_SUITE("sim") {
     check_consistency(Trajectory::random(rp, 17), 1.0, "the same, the 200 Hz stream itself", 200);
     rp.order = 6;
     check_consistency(Trajectory::random(rp, 18), 1.0, "random quintic");
-    const std::string path = test::sim::shared_groundtruth("V1_03_difficult.csv");
-    if (path.empty()) {
-      MESSAGE("skipped the EuRoC V1_03 case: ../shared/data/euroc/groundtruth/V1_03_difficult.csv not found");
-    } else {
-      auto gt = io::read_euroc_groundtruth_csv(path);
-      gt.resize(std::min<std::size_t>(gt.size(), 200 * 40));  // the first 40 s
-      const Trajectory fit = Trajectory::fit(gt);
-      check_consistency(fit, 20.0, "EuRoC V1_03 fit, 20-30 s");
-      check_consistency(fit, 20.0, "EuRoC V1_03 fit, the 200 Hz stream", 200);
-    }
+    auto gt = io::read_euroc_groundtruth_csv(test::sim::euroc_groundtruth("V1_03_difficult.csv"));
+    REQUIRE(gt.size() > 200 * 40);
+    gt.resize(200 * 40);  // the first 40 s
+    const Trajectory fit = Trajectory::fit(gt);
+    check_consistency(fit, 20.0, "EuRoC V1_03 fit, 20-30 s");
+    check_consistency(fit, 20.0, "EuRoC V1_03 fit, the 200 Hz stream", 200);
   }
 
   TEST_CASE("noise statistics: Allan deviation at tau = 1 s matches the densities within 10 %") {

@@ -1,6 +1,6 @@
 // One short sequence per committed preset (0.75 s, 16 frames at 752x480), generated on the same
-// trajectory window (EuRoC V1_03's ground truth when ../shared is present, else a random
-// trajectory; from its fastest rotation between 5 and 25 s), read back with roft::io::read_euroc,
+// trajectory window (EuRoC V1_03's committed ground truth, from its fastest rotation between 5 and
+// 25 s), read back with roft::io::read_euroc,
 // and checked for what the preset promises:
 //   normal       mean 60-140 DN, unsaturated, >= 120 GFTT corners 30 px apart (VINS-Mono's detector)
 //   textureless  image gradient energy (mean |Sobel|, sensor noise included) below 40 % of normal's
@@ -86,23 +86,11 @@ Stats read_back(const std::string& dir, int expect_frames) {
 
 TEST_SUITE("sim") {
   TEST_CASE("one short sequence per preset, read back, doing what the preset says") {
-    Trajectory tr;
-    double start = 0;
-    const std::string gt = test::sim::shared_groundtruth("V1_03_difficult.csv");
-    if (gt.empty()) {
-      MESSAGE("../shared absent: the presets run on a random trajectory instead of EuRoC V1_03");
-      RandomParams rp;  // about V1_03's room and pace
-      rp.duration_s = 30;
-      rp.half_extent_m = Eigen::Vector3d(2.5, 2.5, 0.5);
-      rp.max_angular_rate_rps = 1.5;
-      tr = Trajectory::random(rp, 77, 1'403'638'519'492'829'440);
-      start = 20.0;
-    } else {
-      auto poses = io::read_euroc_groundtruth_csv(gt);
-      poses.resize(200 * 30);  // the first 30 s (the room: around them)
-      tr = Trajectory::fit(poses);
-      start = 20.0;
-    }
+    auto poses = io::read_euroc_groundtruth_csv(test::sim::euroc_groundtruth("V1_03_difficult.csv"));
+    REQUIRE(poses.size() > 200 * 30);
+    poses.resize(200 * 30);  // the first 30 s (the room: around them)
+    const Trajectory tr = Trajectory::fit(poses);
+    double start = 20.0;
     // The window starts at the fastest rotation between 5 s and 25 s (the blur check needs motion).
     double best = 0;
     const double t_search = start;

@@ -1,7 +1,7 @@
 // sim::UniformBasis, SE3Spline and Trajectory: the basis against its known cubic form, the
 // spline's analytic derivatives against central differences of itself, continuity across knots,
 // the smoothing fit (against a known trajectory through noisy samples, and against EuRoC's ground
-// truth when ../shared is present), random trajectories (peaks, box, closed loop, determinism),
+// truth: the committed MH_05, V1_03, V2_03 sequences), random trajectories (peaks, box, closed loop, determinism),
 // time scaling and bad input.
 //
 // Tolerances and why:
@@ -200,13 +200,9 @@ TEST_SUITE("sim") {
     CHECK(rv < 0.02);
   }
 
-  TEST_CASE("fit to EuRoC ground truth (MH_05, V1_03, V2_03; needs ../shared)") {
+  TEST_CASE("fit to EuRoC ground truth (MH_05, V1_03, V2_03, whole sequences)") {
     for (const char* name : {"MH_05_difficult.csv", "V1_03_difficult.csv", "V2_03_difficult.csv"}) {
-      const std::string path = test::sim::shared_groundtruth(name);
-      if (path.empty()) {
-        MESSAGE("skipped: ../shared/data/euroc/groundtruth/" << std::string(name) << " not found");
-        continue;
-      }
+      const std::string path = test::sim::euroc_groundtruth(name);
       const auto gt = io::read_euroc_groundtruth_csv(path);
       FitReport rep;
       const Trajectory tr = Trajectory::fit(gt, {}, &rep);

@@ -263,6 +263,7 @@ inline SfmResult global_sfm(std::vector<SfmFeature>& features, int n_frames, con
   o.linear_solver_type = ceres::DENSE_SCHUR;
   o.max_num_iterations = p.ba_iterations;
   o.num_threads = 1;
+  o.logging_type = ceres::SILENT;  // a failed step is reported in res.why (an initialization event), not on stderr
   ceres::Solver::Summary s;
   ceres::Solve(o, &problem, &s);
   res.final_cost = s.final_cost;

@@ -52,6 +52,7 @@
 #include <vector>
 
 #include "roft/core/error.hpp"
+#include "roft/core/internal/eigen_threads.hpp"
 #include "roft/core/internal/quantile.hpp"
 #include "roft/core/measurements.hpp"
 #include "roft/core/so3.hpp"
@@ -111,6 +112,9 @@ struct EstimatorParams {
   /// preintegration appended), so that a long standstill before the initialization does not grow the
   /// set without bound (VINS-Mono's does).
   int max_init_frames = 200;
+  /// Eigen's threads during add_frame (set, then restored; <= 0: the caller's setting). 1: measured
+  /// 2.5-3x faster than Eigen's OpenMP default on the 2-core machines (docs/estimator.md, "Time per update").
+  int eigen_threads = 1;
   SfmParams sfm;
   AlignmentParams alignment;
   FeatureManagerOptions features;     ///< focal_length / keyframe_parallax are taken from above
@@ -206,6 +210,7 @@ class SlidingWindow {
 
   /// Processes one frame (see the top of the file); the newest state once initialized, else nullopt.
   std::optional<State> add_frame(const frontend::FeatureFrame& frame) {
+    const roft::internal::ScopedEigenThreads eigen_threads(params_.eigen_threads);
     const std::int64_t t_f = frame.timestamp_ns + static_cast<std::int64_t>(std::llround(td_[0] * 1e9));
     std::vector<ImuPreintegration::Sample> steps;
     if (!consume_imu(t_f, steps)) {
