@@ -2,7 +2,7 @@
 // sliding-window estimator, over an EuRoC/ASL folder, with the evaluation when ground truth exists.
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
-//            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop] [--features]
+//            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor] [--features]
 //            [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
@@ -11,7 +11,8 @@
 // (CLAHE as the config's `equalize`, 21x21 pyramidal KLT, fundamental-matrix RANSAC at F_threshold).
 // --publish-hz: frames per second handed to the estimator (default: the config's `freq`; 0: all).
 // --refine on|drop: RAFT's points refined on the full-resolution images (flow::RefinedFlow, roft's
-// addition to the paper's tracker; default off). --features: also write every frame's feature message.
+// addition to the paper's tracker; default off); anchor: also aligned against each track's first
+// patch, so that the frame-to-frame errors do not accumulate (flow::AnchoredFlow). --features: also write every frame's feature message.
 // --reanchor: what a feature keeps when its anchor frame is marginalized (estimator::FeatureManagerOptions::
 // reanchor): its depth on the next frame's ray (VINS-Mono, the default) or its estimated point.
 // --init-frames: the frames the initialization's visual-inertial alignment runs over
@@ -75,7 +76,7 @@ namespace {
 
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
-    "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop] [--features]\n"
+    "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
@@ -86,7 +87,8 @@ const char* kUsage =
     "  --publish-hz HZ   frames per second given to the estimator (default: the config's freq; 0: all)\n"
     "  --scale S, --iters N, --weights FILE   RAFT: input scale (0.5), GRU iterations (6), checkpoint\n"
     "  --refine on|off|drop  RAFT: refine each point on the full-resolution images (default off);\n"
-    "                    drop: a point whose refinement fails (in the image, textured) is lost\n"
+    "                    drop: a point whose refinement fails (in the image, textured) is lost;\n"
+    "                    anchor: also aligned against its track's first patch (flow::AnchoredFlow)\n"
     "  --features        also write DIR/features.csv (every frame's feature message)\n"
     "  --reanchor R      depth (default, VINS-Mono) or point: what a feature keeps when its anchor frame\n"
     "                    is marginalized (docs/estimator.md)\n"
@@ -101,7 +103,7 @@ struct Options {
   double publish_hz = -1;  // < 0: the config's freq
   float scale = 0.5f;
   int iters = 6;
-  bool refine = false, refine_drop = false, features = false;
+  bool refine = false, refine_drop = false, refine_anchor = false, features = false;
   estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
   bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
 };
@@ -255,9 +257,8 @@ int main(int argc, char** argv) {
     else if (s == "--iters") o.iters = cli.integer(s, value(), 1);
     else if (s == "--weights") o.weights = value();
     else if (s == "--refine") {
-      const std::string v = value();
-      o.refine_drop = v == "drop";
-      o.refine = o.refine_drop || cli.onoff(s, v);
+      const int m = cli.choice<int>(s, value(), {{"off", 0}, {"on", 1}, {"drop", 2}, {"anchor", 3}});
+      o.refine = m > 0, o.refine_drop = m == 2, o.refine_anchor = m == 3;
     }
     else if (s == "--features") o.features = true;
     else if (s == "--reanchor") {
@@ -278,7 +279,7 @@ int main(int argc, char** argv) {
     const Camera cam = cfg.camera<Camera>();
     std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s%s\n", ds.root.c_str(),
                 ds.cameras[0].images.size(), ds.imu.size(), ds.groundtruth.empty() ? "" : ", ground truth",
-                o.config.c_str(), o.tracker.c_str(), o.tracker == "raft" && o.refine ? (o.refine_drop ? " (refined, drop)" : " (refined)") : "");
+                o.config.c_str(), o.tracker.c_str(), o.tracker == "raft" && o.refine ? (o.refine_anchor ? " (refined, anchored)" : o.refine_drop ? " (refined, drop)" : " (refined)") : "");
     frontend::TrackerParams tp;
     tp.max_cnt = cfg.max_cnt;
     tp.min_dist = cfg.min_dist;
@@ -306,7 +307,11 @@ int main(int argc, char** argv) {
       using Raft = flow::RaftFlow<raft::RaftSmall>;
       flow::RefineParams rp;
       rp.drop_untrusted = o.refine_drop;
-      if (o.refine) {
+      if (o.refine_anchor) {
+        frontend::FeatureTracker<flow::AnchoredFlow<Raft>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
+            flow::AnchoredFlow<Raft>(Raft(o.weights, vo), rp), {}, {}, cam, tp);
+        r = run(t, ds, cfg, o);
+      } else if (o.refine) {
         frontend::FeatureTracker<flow::RefinedFlow<Raft>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
             flow::RefinedFlow<Raft>(Raft(o.weights, vo), rp), {}, {}, cam, tp);
         r = run(t, ds, cfg, o);
@@ -350,7 +355,7 @@ int main(int argc, char** argv) {
       sim3.mode = eval::AlignMode::sim3;
       const double sim3_scale = eval::align(ev.ref, ev.est, sim3).transform.s;
       nlohmann::json j = {{"tracker", o.tracker},
-                          {"refine", o.refine ? (o.refine_drop ? "drop" : "on") : "off"},
+                          {"refine", o.refine ? (o.refine_anchor ? "anchor" : o.refine_drop ? "drop" : "on") : "off"},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},
                           {"ate_rmse", ev.ate.stats.rmse},

@@ -69,7 +69,7 @@ roft_test(test_frontend frontend/test_rejectors.cpp frontend/test_feature_tracke
 add_test(NAME frontend COMMAND test_frontend --test-suite=frontend)
 add_test(NAME eval.epipolar COMMAND test_frontend --test-suite=eval)
 add_test(NAME raft.small COMMAND test_raft --test-suite=raft_small)
-roft_test(test_flow flow/test_photometric_refinement.cpp)
+roft_test(test_flow flow/test_photometric_refinement.cpp flow/test_anchored_refinement.cpp)
 add_test(NAME flow.refinement COMMAND test_flow)
 
 if(_torch)
@@ -215,6 +215,12 @@ if(TARGET roft_vio)
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames 120 --out ${_vout}_raft)
   set_tests_properties(examples.roft_vio.raft PROPERTIES PASS_REGULAR_EXPRESSION
     "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  # The anchored refinement (flow::AnchoredFlow) through the program; measured over all 200 frames:
+  # 0.0083 m (RAFT alone 0.0144, RefinedFlow 0.0096, KLT 0.0050; docs/frontend.md).
+  add_test(NAME examples.roft_vio.refine_anchor
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine anchor --frames 120 --out ${_vout}_anchor)
+  set_tests_properties(examples.roft_vio.refine_anchor PROPERTIES PASS_REGULAR_EXPRESSION
+    "tracker raft \\(refined, anchored\\).*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   # What a user reads: no glog preamble, no Ceres warnings for the initialization's expected failed
   # steps (reported as events), no reader warnings on the bundled excerpt.
   set_tests_properties(examples.roft_vio.raft examples.roft_vio.klt PROPERTIES FAIL_REGULAR_EXPRESSION
@@ -245,6 +251,8 @@ if(TARGET roft_vio)
   set_tests_properties(examples.roft_vio.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_vio")
   roft_cli_error_test(examples.roft_vio.bad_tracker 2 "--tracker expects raft or klt, got 'orb'"
     "$<TARGET_FILE:roft_vio> --tracker orb")
+  roft_cli_error_test(examples.roft_vio.bad_refine 2 "--refine expects off, on, drop or anchor, got 'yes'"
+    "$<TARGET_FILE:roft_vio> --refine yes")
   roft_cli_error_test(examples.roft_vio.bad_reanchor 2 "--reanchor expects depth or point, got 'anchor'"
     "$<TARGET_FILE:roft_vio> --reanchor anchor")
   roft_cli_error_test(examples.roft_vio.bad_init_frames 2 "--init-frames expects window or all, got 'some'"

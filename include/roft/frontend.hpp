@@ -1,6 +1,7 @@
 // roft/frontend.hpp — umbrella header of the feature tracking front end.
 #pragma once
 
+#include "roft/flow/anchored_refinement.hpp"
 #include "roft/flow/flow_policy.hpp"
 #include "roft/flow/klt_flow.hpp"
 #include "roft/flow/photometric_refinement.hpp"

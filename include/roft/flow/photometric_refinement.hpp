@@ -117,32 +117,38 @@ struct RefineResult {
   RefineOutcome outcome = RefineOutcome::diverged;
 };
 
-/// Refines the displacement d0 of point p (pixels of `prev`) into `next` (see the header comment).
-/// On any outcome but `refined`, result.d is d0.
-inline RefineResult refine_point(const RefineImage& prev, const RefineImage& next, const Eigen::Vector2d& p,
-                                 const Eigen::Vector2d& d0, const RefineParams& params = {}) {
-  RefineResult res;
-  res.d = d0;
+/// A (2h+1)^2 template sampled around p in `img` (row-major, bilinear), for refine_point and for
+/// aligning a track's anchor patch; `outside` when the patch leaves the image, `flat` when its
+/// smallest structure-tensor eigenvalue per pixel is below min_eigenvalue, else `refined` (usable).
+inline RefineOutcome sample_template(const RefineImage& img, const Eigen::Vector2d& p, const RefineParams& params,
+                                     Eigen::VectorXd& T) {
   const int h = params.half_window, n = (2 * h + 1) * (2 * h + 1);
-  if (!prev.inside(p.x() - h, p.y() - h) || !prev.inside(p.x() + h, p.y() + h)) {
-    res.outcome = RefineOutcome::outside;
-    return res;
-  }
-  // The template and its texture.
-  Eigen::VectorXd T(n);
+  if (!img.inside(p.x() - h, p.y() - h) || !img.inside(p.x() + h, p.y() + h)) return RefineOutcome::outside;
+  T.resize(n);
   Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
   for (int j = -h, k = 0; j <= h; ++j)
     for (int i = -h; i <= h; ++i, ++k) {
-      T[k] = internal::bilinear(prev.intensity, p.x() + i, p.y() + j);
-      const double gx = internal::bilinear(prev.grad_x, p.x() + i, p.y() + j);
-      const double gy = internal::bilinear(prev.grad_y, p.x() + i, p.y() + j);
+      T[k] = internal::bilinear(img.intensity, p.x() + i, p.y() + j);
+      const double gx = internal::bilinear(img.grad_x, p.x() + i, p.y() + j);
+      const double gy = internal::bilinear(img.grad_y, p.x() + i, p.y() + j);
       S += Eigen::Vector2d(gx, gy) * Eigen::RowVector2d(gx, gy);
     }
   const double lambda_min = 0.5 * (S.trace() - std::sqrt(std::pow(S(0, 0) - S(1, 1), 2) + 4 * S(0, 1) * S(0, 1)));
-  if (lambda_min / n < params.min_eigenvalue) {
-    res.outcome = RefineOutcome::flat;
-    return res;
-  }
+  return lambda_min / n < params.min_eigenvalue ? RefineOutcome::flat : RefineOutcome::refined;
+}
+
+/// Aligns the template T (from sample_template, any image) in `next` around p + d, starting at d0:
+///   min_{d, α, β}  Σ_x [ next(p + d + x) − α T(x) − β ]²
+/// with refine_point's gates (convergence, gain, max_correction_px from d0, min_ncc). On any outcome
+/// but `refined`, result.d is d0.
+inline RefineResult align_template(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
+                                   const Eigen::Vector2d& d0, const RefineParams& params = {}) {
+  RefineResult res;
+  res.d = d0;
+  const int h = params.half_window, n = (2 * h + 1) * (2 * h + 1);
+  if (T.size() != n)
+    throw Error("align_template: the template has " + std::to_string(T.size()) + " samples, expected " +
+                std::to_string(n) + " (half_window " + std::to_string(h) + ")");
   Eigen::Vector2d d = d0;
   double alpha = 1, beta = 0;
   Eigen::VectorXd I(n);
@@ -220,6 +226,20 @@ inline RefineResult refine_point(const RefineImage& prev, const RefineImage& nex
   res.d = d;
   res.outcome = RefineOutcome::refined;
   return res;
+}
+
+/// Refines the displacement d0 of point p (pixels of `prev`) into `next` (see the header comment):
+/// the template around p in `prev`, aligned in `next`. On any outcome but `refined`, result.d is d0.
+inline RefineResult refine_point(const RefineImage& prev, const RefineImage& next, const Eigen::Vector2d& p,
+                                 const Eigen::Vector2d& d0, const RefineParams& params = {}) {
+  Eigen::VectorXd T;
+  if (const RefineOutcome o = sample_template(prev, p, params, T); o != RefineOutcome::refined) {
+    RefineResult res;
+    res.d = d0;
+    res.outcome = o;
+    return res;
+  }
+  return align_template(T, next, p, d0, params);
 }
 
 /// A Flow policy: Base's flow, refined per point on the full-resolution images (header comment).

@@ -1,0 +1,125 @@
+// AnchoredFlow against RefinedFlow on a long synthetic track: the error after many frames.
+//
+// The texture (sinusoids of periods 11-37 px, rendered exactly at the true shift, 8-bit, with seeded
+// Gaussian noise of 2 DN per frame) moves by a fractional (0.37, 0.23) px per frame for 120 frames;
+// the Base flow is 0.5 px off every step, which both refinements correct. Chained frame to frame
+// (RefinedFlow), each step keeps its own small error (bilinear interpolation's pull toward whole
+// pixels, which depends on the fractional position, and the noise): the errors add up along the
+// track. Aligned against the track's first patch (AnchoredFlow), the error after 120 frames is one
+// alignment's. Measured (this seed): chained 0.07-0.46 px (mean 0.30), anchored 0.02-0.11 px (mean
+// 0.06). Bounds: anchored < 0.15 px per point (one alignment's interpolation pull at an 11 px period,
+// measured up to 0.11), anchored mean at most half the chained mean, and the chained mean above
+// 0.2 px, so that the comparison means something.
+#include <doctest/doctest.h>
+
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "roft/flow/anchored_refinement.hpp"
+#include "roft/flow/photometric_refinement.hpp"
+
+using namespace roft::flow;
+
+namespace {
+
+double texture(double x, double y, int variant) {
+  if (variant == 1) return 128 + 60 * std::sin(0.45 * x - 0.33 * y) * std::cos(0.19 * x + 0.4 * y);
+  return 128 + 40 * std::sin(0.57 * x + 0.21 * y) + 30 * std::cos(0.17 * x - 0.26 * y) +
+         20 * std::sin(0.27 * x + 0.1) * std::cos(0.23 * y);
+}
+
+cv::Mat render(double sx, double sy, std::mt19937& rng, int variant = 0, int w = 200, int h = 140) {
+  std::normal_distribution<double> noise(0.0, 2.0);
+  cv::Mat m(h, w, CV_8UC1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      m.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(texture(x - sx, y - sy, variant) + noise(rng));
+  return m;
+}
+
+struct FixedFlow {
+  Eigen::Vector2f d{0, 0};
+  void reset(const cv::Mat&) {}
+  void track(const cv::Mat&, std::span<const Eigen::Vector2f> q, std::span<Eigen::Vector2f> out, std::span<std::uint8_t> ok) {
+    for (std::size_t i = 0; i < q.size(); ++i) out[i] = d, ok[i] = 1;
+  }
+};
+
+/// Runs a flow over `frames` steps from `start` (FeatureTracker's bookkeeping: next query = query +
+/// flow); the position error against the truth after the last step, px, for each start point.
+template <class Flow>
+std::vector<double> final_errors(Flow& flow, const std::vector<Eigen::Vector2f>& start, int frames) {
+  const Eigen::Vector2d step(0.37, 0.23);
+  std::mt19937 rng(11);
+  flow.reset(render(0, 0, rng));
+  std::vector<Eigen::Vector2f> q = start, out(q.size());
+  std::vector<std::uint8_t> ok(q.size());
+  for (int k = 1; k <= frames; ++k) {
+    flow.track(render(step.x() * k, step.y() * k, rng), q, out, ok);
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] = q[i] + out[i];
+  }
+  std::vector<double> err;
+  for (std::size_t i = 0; i < q.size(); ++i)
+    err.push_back((q[i].cast<double>() - (start[i].cast<double>() + frames * step)).norm());
+  return err;
+}
+
+}  // namespace
+
+TEST_SUITE("frontend") {
+  TEST_CASE("AnchoredFlow: 120 frames of a fractional shift, the error stays one alignment's; chained grows") {
+    FixedFlow base;
+    base.d = {0.37f + 0.5f, 0.23f - 0.5f};
+    const std::vector<Eigen::Vector2f> start{{40, 40}, {70, 50}, {100, 60}, {60, 80}, {90, 45}};
+    RefinedFlow<FixedFlow> chained(base);
+    AnchoredFlow<FixedFlow> anchored(base);
+    const std::vector<double> ec = final_errors(chained, start, 120), ea = final_errors(anchored, start, 120);
+    double mc = 0, ma = 0;
+    for (std::size_t i = 0; i < start.size(); ++i) {
+      MESSAGE("point " << i << ": chained " << ec[i] << " px, anchored " << ea[i] << " px after 120 frames");
+      CHECK(ea[i] < 0.15);
+      mc += ec[i] / start.size(), ma += ea[i] / start.size();
+    }
+    CHECK(mc > 0.2);
+    CHECK(ma < 0.5 * mc);
+    CHECK(anchored.anchor_stats().anchored == static_cast<int>(start.size()));
+    CHECK(anchored.anchor_stats().reanchored == 0);
+  }
+
+  TEST_CASE("AnchoredFlow: new queries start tracks; a changed view re-anchors; bad parameters are refused") {
+    FixedFlow base;
+    base.d = {0.37f, 0.23f};
+    AnchoredFlow<FixedFlow> flow(base);
+    std::mt19937 rng(3);
+    CHECK_THROWS_WITH(flow.track(render(0, 0, rng), {}, {}, {}), doctest::Contains("before reset"));
+    flow.reset(render(0, 0, rng));
+    std::vector<Eigen::Vector2f> q{{50, 50}, {120, 70}}, out(2);
+    std::vector<std::uint8_t> ok(2);
+    flow.track(render(0.37, 0.23, rng), q, out, ok);
+    CHECK(flow.anchor_stats().started == 2);
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] = q[i] + out[i];
+    q.push_back({150, 100});  // a new feature
+    out.resize(3), ok.resize(3);
+    flow.track(render(0.74, 0.46, rng), q, out, ok);
+    CHECK(flow.anchor_stats().anchored == 2);
+    CHECK(flow.anchor_stats().started == 1);
+    // Another scene: the anchors no longer align (NCC), every track is anchored again on its patch.
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] = q[i] + out[i];
+    flow.track(render(1.11, 0.69, rng, 1), q, out, ok);
+    CHECK(flow.anchor_stats().reanchored == 3);
+    CHECK(flow.anchor_stats().anchored == 0);
+    AnchorParams bad;
+    bad.max_correction_px = 0;
+    CHECK_THROWS_WITH(AnchoredFlow<FixedFlow>(base, {}, bad), doctest::Contains("max corrections > 0"));
+  }
+
+  TEST_CASE("align_template refuses a template of the wrong size, naming both sizes") {
+    std::mt19937 rng(5);
+    const RefineImage img(render(0, 0, rng));
+    CHECK_THROWS_WITH(align_template(Eigen::VectorXd::Zero(10), img, {50, 50}, {0, 0}),
+                      doctest::Contains("the template has 10 samples, expected 121 (half_window 5)"));
+  }
+}
