@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "roft/flow/anchored_refinement.hpp"
+#include "fixed_flow.hpp"
 #include "roft/flow/photometric_refinement.hpp"
 
 using namespace roft::flow;
@@ -40,13 +41,7 @@ cv::Mat render(double sx, double sy, std::mt19937& rng, int variant = 0, int w =
   return m;
 }
 
-struct FixedFlow {
-  Eigen::Vector2f d{0, 0};
-  void reset(const cv::Mat&) {}
-  void track(const cv::Mat&, std::span<const Eigen::Vector2f> q, std::span<Eigen::Vector2f> out, std::span<std::uint8_t> ok) {
-    for (std::size_t i = 0; i < q.size(); ++i) out[i] = d, ok[i] = 1;
-  }
-};
+using roft::test::FixedFlow;
 
 /// Runs a flow over `frames` steps from `start` (FeatureTracker's bookkeeping: next query = query +
 /// flow); the position error against the truth after the last step, px, for each start point.

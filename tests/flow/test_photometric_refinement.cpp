@@ -13,6 +13,7 @@
 #include <cmath>
 #include <vector>
 
+#include "fixed_flow.hpp"
 #include "roft/flow/photometric_refinement.hpp"
 
 using namespace roft::flow;
@@ -32,14 +33,7 @@ cv::Mat render(double sx, double sy, double gain = 1, double offset = 0, int w =
   return m;
 }
 
-/// A Flow policy that returns a fixed displacement (the "Base" whose estimate is refined).
-struct FixedFlow {
-  Eigen::Vector2f d{0, 0};
-  void reset(const cv::Mat&) {}
-  void track(const cv::Mat&, std::span<const Eigen::Vector2f> q, std::span<Eigen::Vector2f> out, std::span<std::uint8_t> ok) {
-    for (std::size_t i = 0; i < q.size(); ++i) out[i] = d, ok[i] = 1;
-  }
-};
+using roft::test::FixedFlow;
 
 }  // namespace
 
