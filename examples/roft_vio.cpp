@@ -86,7 +86,7 @@ const char* kUsage =
     "  --frames N        only the first N images\n"
     "  --publish-hz HZ   frames per second given to the estimator (default: the config's freq; 0: all)\n"
     "  --scale S, --iters N, --weights FILE   RAFT: input scale (0.5), GRU iterations (6), checkpoint\n"
-    "  --refine on|off|drop  RAFT: refine each point on the full-resolution images (default off);\n"
+    "  --refine on|off|drop|anchor  RAFT: refine each point on the full-resolution images (default off);\n"
     "                    drop: a point whose refinement fails (in the image, textured) is lost;\n"
     "                    anchor: also aligned against its track's first patch (flow::AnchoredFlow)\n"
     "  --features        also write DIR/features.csv (every frame's feature message)\n"
@@ -103,7 +103,8 @@ struct Options {
   double publish_hz = -1;  // < 0: the config's freq
   float scale = 0.5f;
   int iters = 6;
-  bool refine = false, refine_drop = false, refine_anchor = false, features = false;
+  std::string refine = "off";  // off, on, drop or anchor
+  bool features = false;
   estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
   bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
 };
@@ -257,8 +258,7 @@ int main(int argc, char** argv) {
     else if (s == "--iters") o.iters = cli.integer(s, value(), 1);
     else if (s == "--weights") o.weights = value();
     else if (s == "--refine") {
-      const int m = cli.choice<int>(s, value(), {{"off", 0}, {"on", 1}, {"drop", 2}, {"anchor", 3}});
-      o.refine = m > 0, o.refine_drop = m == 2, o.refine_anchor = m == 3;
+      o.refine = cli.choice<std::string>(s, value(), {{"off", "off"}, {"on", "on"}, {"drop", "drop"}, {"anchor", "anchor"}});
     }
     else if (s == "--features") o.features = true;
     else if (s == "--reanchor") {
@@ -268,7 +268,7 @@ int main(int argc, char** argv) {
     else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
   }
-  if (!o.replay.empty()) o.tracker = "replay", o.refine = false;
+  if (!o.replay.empty()) o.tracker = "replay", o.refine = "off";
   try {
     io::ReadPolicy policy;
     std::vector<std::string> warnings;
@@ -279,7 +279,9 @@ int main(int argc, char** argv) {
     const Camera cam = cfg.camera<Camera>();
     std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s%s\n", ds.root.c_str(),
                 ds.cameras[0].images.size(), ds.imu.size(), ds.groundtruth.empty() ? "" : ", ground truth",
-                o.config.c_str(), o.tracker.c_str(), o.tracker == "raft" && o.refine ? (o.refine_anchor ? " (refined, anchored)" : o.refine_drop ? " (refined, drop)" : " (refined)") : "");
+                o.config.c_str(), o.tracker.c_str(), o.tracker != "raft" || o.refine == "off" ? ""
+                : o.refine == "on" ? " (refined)"
+                : o.refine == "drop" ? " (refined, drop)" : " (refined, anchored)");
     frontend::TrackerParams tp;
     tp.max_cnt = cfg.max_cnt;
     tp.min_dist = cfg.min_dist;
@@ -306,12 +308,12 @@ int main(int argc, char** argv) {
       vo.iters = o.iters;
       using Raft = flow::RaftFlow<raft::RaftSmall>;
       flow::RefineParams rp;
-      rp.drop_untrusted = o.refine_drop;
-      if (o.refine_anchor) {
+      rp.drop_untrusted = o.refine == "drop";
+      if (o.refine == "anchor") {
         frontend::FeatureTracker<flow::AnchoredFlow<Raft>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
             flow::AnchoredFlow<Raft>(Raft(o.weights, vo), rp), {}, {}, cam, tp);
         r = run(t, ds, cfg, o);
-      } else if (o.refine) {
+      } else if (o.refine != "off") {
         frontend::FeatureTracker<flow::RefinedFlow<Raft>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
             flow::RefinedFlow<Raft>(Raft(o.weights, vo), rp), {}, {}, cam, tp);
         r = run(t, ds, cfg, o);
@@ -355,7 +357,7 @@ int main(int argc, char** argv) {
       sim3.mode = eval::AlignMode::sim3;
       const double sim3_scale = eval::align(ev.ref, ev.est, sim3).transform.s;
       nlohmann::json j = {{"tracker", o.tracker},
-                          {"refine", o.refine ? (o.refine_anchor ? "anchor" : o.refine_drop ? "drop" : "on") : "off"},
+                          {"refine", o.refine},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},
                           {"ate_rmse", ev.ate.stats.rmse},

@@ -108,7 +108,10 @@ TEST_SUITE("frontend") {
     CHECK(flow.anchor_stats().anchored == 0);
     AnchorParams bad;
     bad.max_correction_px = 0;
-    CHECK_THROWS_WITH(AnchoredFlow<FixedFlow>(base, {}, bad), doctest::Contains("max corrections > 0"));
+    CHECK_THROWS_WITH(AnchoredFlow<FixedFlow>(base, {}, bad), doctest::Contains("anchor's max correction must be > 0"));
+    RefineParams bad_refine;
+    bad_refine.half_window = 0;  // RefinedFlow's own check
+    CHECK_THROWS_WITH(AnchoredFlow<FixedFlow>(base, bad_refine), doctest::Contains("half_window and max_iterations must be >= 1"));
   }
 
   TEST_CASE("align_template refuses a template of the wrong size, naming both sizes") {

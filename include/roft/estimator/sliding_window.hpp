@@ -112,8 +112,8 @@ struct EstimatorParams {
   /// preintegration appended), so that a long standstill before the initialization does not grow the
   /// set without bound (VINS-Mono's does).
   int max_init_frames = 200;
-  /// Eigen's threads during add_frame (set, then restored; <= 0: the caller's setting). 1: measured
-  /// 2.5-3x faster than Eigen's OpenMP default on the 2-core machines (docs/estimator.md, "Time per update").
+  /// Eigen's threads during add_frame (set, then restored; <= 0: the caller's setting). 1: Eigen's
+  /// OpenMP threads spin-wait on a loaded machine (docs/estimator.md, "Time per update").
   int eigen_threads = 1;
   SfmParams sfm;
   AlignmentParams alignment;

@@ -8,7 +8,7 @@
 // the anchor patch in the next image as well (the drift correction of Matthews, Ishikawa and Baker,
 // "The template update problem", PAMI 2004, with RefinedFlow's translation + gain/offset model):
 //
-//   d1 = refine_point(prev, next, q, d_base)                  (frame to frame; d_base if it fails)
+//   d1 = RefinedFlow's step (refine_point(prev, next, q, d_base); d_base if it fails)
 //   d  = align_template(T_anchor, next, q, d1)                (accepted within anchor.max_correction_px
 //                                                              of d1 and with NCC >= anchor.min_ncc)
 //
@@ -52,54 +52,38 @@ template <FlowPolicy Base>
 class AnchoredFlow {
  public:
   explicit AnchoredFlow(Base base, const RefineParams& refine = {}, const AnchorParams& anchor = {})
-      : base_(std::move(base)), refine_(refine), anchor_(anchor) {
-    require(refine.half_window >= 1 && refine.max_iterations >= 1 && refine.max_correction_px > 0 &&
-                anchor.max_correction_px > 0,
-            "AnchoredFlow: half_window and max_iterations must be >= 1, the max corrections > 0");
+      : refined_(std::move(base), refine), refine_(refine), anchor_(anchor) {
+    require(anchor.max_correction_px > 0, "AnchoredFlow: the anchor's max correction must be > 0");
   }
 
   void reset(const cv::Mat& first) {
-    base_.reset(first);
-    prev_ = RefineImage(first);
+    refined_.reset(first);
     anchors_.clear();
   }
 
   void track(const cv::Mat& next, std::span<const Eigen::Vector2f> queries, std::span<Eigen::Vector2f> flow,
              std::span<std::uint8_t> ok) {
-    require(!prev_.intensity.empty(), "AnchoredFlow: track() before reset()");
-    base_.track(next, queries, flow, ok);
-    RefineImage cur(next);
-    refine_stats_ = {};
+    const RefineImage prev = refined_.image();  // shares the pixels; RefinedFlow replaces its own with next's
+    refined_.track(next, queries, flow, ok);    // Base's step, refined frame to frame
+    const RefineImage& cur = refined_.image();
     stats_ = {};
+    RefineParams ap = refine_;
+    ap.max_correction_px = anchor_.max_correction_px;
+    ap.min_ncc = anchor_.min_ncc;
     std::unordered_map<std::uint64_t, Eigen::VectorXd> next_anchors;
     next_anchors.reserve(queries.size());
-    double moved = 0, corrected = 0;
+    double corrected = 0;
     for (std::size_t i = 0; i < queries.size(); ++i) {
-      if (!ok[i]) {
-        refine_stats_.count(RefineOutcome::not_tracked);
-        continue;
-      }
+      if (!ok[i]) continue;
       const Eigen::Vector2d q = queries[i].cast<double>();
-      const RefineResult r1 = refine_point(prev_, cur, q, flow[i].cast<double>(), refine_);
-      refine_stats_.count(r1.outcome);
-      if (refine_.drop_untrusted && (r1.outcome == RefineOutcome::diverged || r1.outcome == RefineOutcome::moved_too_far ||
-                                     r1.outcome == RefineOutcome::low_correlation)) {
-        ok[i] = 0;
-        continue;
-      }
-      if (r1.outcome == RefineOutcome::refined) moved += (r1.d - flow[i].cast<double>()).norm();
-      Eigen::Vector2d d = r1.d;
-
+      Eigen::Vector2d d = flow[i].cast<double>();
       Eigen::VectorXd T;
       bool have = false;
       if (auto it = anchors_.find(key(queries[i])); it != anchors_.end()) {
-        RefineParams ap = refine_;
-        ap.max_correction_px = anchor_.max_correction_px;
-        ap.min_ncc = anchor_.min_ncc;
-        const RefineResult r2 = align_template(it->second, cur, q, d, ap);
-        if (r2.outcome == RefineOutcome::refined) {
-          corrected += (r2.d - d).norm();
-          d = r2.d;
+        const RefineResult r = align_template(it->second, cur, q, d, ap);
+        if (r.outcome == RefineOutcome::refined) {
+          corrected += (r.d - d).norm();
+          d = r.d;
           T = std::move(it->second);
           have = true;
           ++stats_.anchored;
@@ -109,22 +93,20 @@ class AnchoredFlow {
         }
       } else {
         ++stats_.started;
-        have = sample_template(prev_, q, refine_, T) == RefineOutcome::refined;
+        have = sample_template(prev, q, refine_, T) == RefineOutcome::refined;
       }
       flow[i] = d.cast<float>();
       if (have) next_anchors.emplace(key(queries[i] + flow[i]), std::move(T));
     }
-    refine_stats_.mean_correction_px = refine_stats_.refined > 0 ? moved / refine_stats_.refined : 0.0;
     stats_.mean_correction_px = stats_.anchored > 0 ? corrected / stats_.anchored : 0.0;
     anchors_ = std::move(next_anchors);
-    prev_ = std::move(cur);
   }
 
-  /// The frame-to-frame refinement's outcomes and the anchor's, for the last frame.
-  const RefineStats& last_stats() const { return refine_stats_; }
+  /// The frame-to-frame refinement's outcomes (RefinedFlow's) and the anchor's, for the last frame.
+  const RefineStats& last_stats() const { return refined_.last_stats(); }
   const AnchorStats& anchor_stats() const { return stats_; }
-  Base& base() { return base_; }
-  const Base& base() const { return base_; }
+  Base& base() { return refined_.base(); }
+  const Base& base() const { return refined_.base(); }
 
  private:
   /// A pixel position's identity: its two floats' bits.
@@ -132,12 +114,10 @@ class AnchoredFlow {
     return (static_cast<std::uint64_t>(std::bit_cast<std::uint32_t>(p.x())) << 32) | std::bit_cast<std::uint32_t>(p.y());
   }
 
-  Base base_;
+  RefinedFlow<Base> refined_;
   RefineParams refine_;
   AnchorParams anchor_;
-  RefineImage prev_;
   std::unordered_map<std::uint64_t, Eigen::VectorXd> anchors_;
-  RefineStats refine_stats_;
   AnchorStats stats_;
 };
 

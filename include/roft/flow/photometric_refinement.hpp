@@ -286,6 +286,8 @@ class RefinedFlow {
   /// What happened to the last frame's points.
   const RefineStats& last_stats() const { return stats_; }
   const RefineParams& params() const { return params_; }
+  /// The last image given to reset() or track(), prepared for refinement.
+  const RefineImage& image() const { return prev_; }
   Base& base() { return base_; }
   const Base& base() const { return base_; }
 
