@@ -7,17 +7,26 @@
 // BM_RefinedFlowOverhead150: what flow::RefinedFlow adds per frame around any base flow — the next
 // frame's intensity/gradient images plus the refinement of 150 points from KLT's estimates offset by
 // 0.7 px, (0.5, -0.5) (a base that errs as RAFT-small at scale 0.5 does). BM_RefineImage: the image preparation
-// alone. Single-threaded (the refinement has no parallel loop).
+// alone. BM_AnchoredFlowOverhead150: the same for flow::AnchoredFlow with drop_untrusted (roft_vio's
+// default): a track's second frame, its step refinement plus the alignment of its first patch.
+// BM_KdTreeRejector150 / BM_FundamentalRansac150 / BM_BothRejectors150: the rejectors on the KLT
+// correspondences (normalized points at EuRoC's cam0 focal length). Single-threaded (the refinement
+// has no parallel loop).
 #include <benchmark/benchmark.h>
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <filesystem>
+#include <span>
 #include <vector>
 
+#include "roft/flow/anchored_refinement.hpp"
 #include "roft/flow/klt_flow.hpp"
 #include "roft/flow/photometric_refinement.hpp"
 #include "roft/frontend/detector.hpp"
+#include "roft/frontend/fundamental_ransac_rejector.hpp"
+#include "roft/frontend/kdtree_motion_rejector.hpp"
 
 namespace {
 
@@ -88,6 +97,75 @@ void BM_RefinedFlowOverhead150(benchmark::State& state) {
   state.counters["refined"] = refined;
 }
 BENCHMARK(BM_RefinedFlowOverhead150)->Unit(benchmark::kMillisecond);
+
+/// A base flow that returns KLT's estimates offset by (0.5, -0.5) px for the pair's points, in order.
+struct OffsetFlow {
+  const Pair* p;
+  void reset(const cv::Mat&) {}
+  void track(const cv::Mat&, std::span<const Eigen::Vector2f> q, std::span<Eigen::Vector2f> out, std::span<std::uint8_t> ok) {
+    for (std::size_t i = 0; i < q.size(); ++i) out[i] = p->flow[i] + Eigen::Vector2f(0.5f, -0.5f), ok[i] = p->ok[i];
+  }
+};
+
+void BM_AnchoredFlowOverhead150(benchmark::State& state) {
+  const Pair& p = pair();
+  roft::flow::RefineParams rp;
+  rp.drop_untrusted = true;
+  std::vector<Eigen::Vector2f> flow(p.points.size()), q2(p.points.size());
+  std::vector<std::uint8_t> ok(p.points.size());
+  int anchored = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    roft::flow::AnchoredFlow<OffsetFlow> af(OffsetFlow{&p}, rp);
+    af.reset(p.a);
+    af.track(p.b, p.points, flow, ok);  // the tracks start (anchored on frame a)
+    for (std::size_t i = 0; i < q2.size(); ++i) q2[i] = p.points[i] + flow[i];
+    state.ResumeTiming();
+    af.track(p.b, q2, flow, ok);  // their second step: refined, then aligned against the anchor
+    anchored = af.anchor_stats().anchored;
+    benchmark::DoNotOptimize(flow.data());
+  }
+  state.counters["points"] = static_cast<double>(p.points.size());
+  state.counters["anchored"] = anchored;
+}
+BENCHMARK(BM_AnchoredFlowOverhead150)->Unit(benchmark::kMillisecond);
+
+struct Correspondences {
+  std::vector<Eigen::Vector2f> prev_px, cur_px;
+  std::vector<Eigen::Vector2d> prev_xy, cur_xy;
+  explicit Correspondences(const Pair& p) {
+    const double f = 458.654, cx = 367.215, cy = 248.375;  // EuRoC cam0 (distortion left out)
+    for (std::size_t i = 0; i < p.points.size(); ++i) {
+      if (!p.ok[i]) continue;
+      prev_px.push_back(p.points[i]);
+      cur_px.push_back(p.points[i] + p.flow[i]);
+      prev_xy.push_back({(prev_px.back().x() - cx) / f, (prev_px.back().y() - cy) / f});
+      cur_xy.push_back({(cur_px.back().x() - cx) / f, (cur_px.back().y() - cy) / f});
+    }
+  }
+  roft::frontend::MotionPairs pairs() const { return {prev_px, cur_px, prev_xy, cur_xy}; }
+};
+
+template <class Rejector>
+void rejector_bench(benchmark::State& state, Rejector rejector) {
+  const Correspondences c(pair());
+  std::vector<std::uint8_t> inlier(c.prev_px.size());
+  for (auto _ : state) {
+    std::fill(inlier.begin(), inlier.end(), 1);
+    rejector.reject(c.pairs(), inlier);
+    benchmark::DoNotOptimize(inlier.data());
+  }
+  state.counters["points"] = static_cast<double>(inlier.size());
+  state.counters["kept"] = static_cast<double>(std::count(inlier.begin(), inlier.end(), 1));
+}
+void BM_KdTreeRejector150(benchmark::State& s) { rejector_bench(s, roft::frontend::KdTreeMotionRejector{}); }
+void BM_FundamentalRansac150(benchmark::State& s) { rejector_bench(s, roft::frontend::FundamentalRansacRejector{}); }
+void BM_BothRejectors150(benchmark::State& s) {
+  rejector_bench(s, roft::frontend::Both<roft::frontend::KdTreeMotionRejector, roft::frontend::FundamentalRansacRejector>{});
+}
+BENCHMARK(BM_KdTreeRejector150)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FundamentalRansac150)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BothRejectors150)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -3,15 +3,17 @@
 
     /usr/bin/python3 bench/experiment.py [--build build] [--data sim_data/exp] [--seeds 1,2,3]
         [--duration 20] [--sequences MH_05_difficult,V1_03_difficult,V2_03_difficult]
-        [--presets normal,textureless,lighting,dark,aggressive] [--trackers raft,raft-refined,klt]
+        [--presets normal,textureless,lighting,dark,aggressive] [--trackers raft,raft-paper,klt]
         [--report docs/results.md] [--figures docs/results] [--report-only]
         [--umavi dark,lighting,textureless] [--umavi-duration 20] [--umavi-seeds 1,2,3] [--jobs N]
         [--reanchor depth|point] [--runs sim_data/exp_runs_REANCHOR]
 
 For every seed, trajectory and preset it renders the sequence if it is missing (roft_simulate
 --preset P --trajectory tests/data/euroc/groundtruth/SEQ.csv --seed S --duration D --depth on),
-runs roft_vio with each tracker (raft: the paper's RAFT tracker, RAFT-small at scale 0.5 with 6
-iterations; raft-refined: the same with flow::RefinedFlow; klt: VINS-Mono's KLT front end) with
+runs roft_vio with each tracker (raft: roft_vio's default RAFT tracker, the paper's with the anchored
+refinement and KD-tree + F-RANSAC rejection; raft-paper: the paper's RAFT tracker, RAFT-small at
+scale 0.5 with 6 iterations and the KD-tree rejector; raft-refined: raft-paper with flow::RefinedFlow;
+klt: VINS-Mono's KLT front end) with
 examples/config/euroc_mono_imu.yaml, scores the tracks against the rendered ground truth
 (bench/track_vs_truth.py), and writes the report: the table (mean RPE, ATE RMSE, Sim3 scale, resets
 and failures per method), the tracker statistics, the run time per frame, and the figures of seed 1
@@ -42,11 +44,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # bench/track_vs_truth
 
 ROOT = Path(__file__).resolve().parent.parent
 TRACKERS = {
-    "raft": ["--tracker", "raft"],
-    "raft-refined": ["--tracker", "raft", "--refine", "on"],
+    "raft": ["--tracker", "raft"],  # roft_vio's default RAFT tracker
+    "raft-paper": ["--tracker", "raft", "--refine", "off", "--rejector", "kdtree"],
+    "raft-refined": ["--tracker", "raft", "--refine", "on", "--rejector", "kdtree"],
     "klt": ["--tracker", "klt"],
 }
-LABELS = {"raft": "RAFT (paper)", "raft-refined": "RAFT refined", "klt": "KLT"}
+LABELS = {"raft": "RAFT (roft)", "raft-paper": "RAFT (paper)", "raft-refined": "RAFT refined", "klt": "KLT"}
 
 
 def sh(cmd, log):
@@ -368,7 +371,10 @@ def report(args):
              f"`docs/simulator.md`), `roft_vio --reanchor {args.reanchor}` with `examples/config/euroc_mono_imu.yaml` "
              f"(10 Hz to the estimator; {config_summary('euroc_mono_imu.yaml')}), "
              "evaluated as evo does (`evo_ape euroc GT EST -a`, `evo_rpe euroc GT EST -a --delta 1 --delta_unit f`, "
-             "translation, metres). Trackers: **RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
+             "translation, metres). Trackers: **RAFT (roft)** = `roft_vio --tracker raft`, the default: RAFT (paper) with "
+             "`flow::AnchoredFlow` (sub-pixel alignment frame to frame and against each track's first patch, a point "
+             "neither accepts is lost) and the KD-tree then fundamental-matrix RANSAC rejectors; "
+             "**RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
              "warm start, KD-tree motion rejector (the paper's Algorithm 1); **RAFT refined** = the same with "
              "`flow::RefinedFlow` (sub-pixel photometric refinement with gain/offset, roft's addition); **KLT** = "
              "VINS-Mono's front end (CLAHE, 21x21 pyramidal LK, fundamental-matrix RANSAC). Means over seeds; "
@@ -477,7 +483,7 @@ def main():
     ap.add_argument("--duration", default="20")
     ap.add_argument("--sequences", default="MH_05_difficult,V1_03_difficult,V2_03_difficult")
     ap.add_argument("--presets", default="normal,textureless,lighting,dark,aggressive")
-    ap.add_argument("--trackers", default="raft,raft-refined,klt")
+    ap.add_argument("--trackers", default="raft,raft-paper,klt")
     ap.add_argument("--report", default=str(ROOT / "docs" / "results.md"))
     ap.add_argument("--figures", default=str(ROOT / "docs" / "results"))
     ap.add_argument("--report-only", action="store_true")

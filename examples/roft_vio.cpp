@@ -2,17 +2,21 @@
 // sliding-window estimator, over an EuRoC/ASL folder, with the evaluation when ground truth exists.
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
-//            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor] [--features]
-//            [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]
+//            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine off|on|drop|anchor|anchor-drop]
+//            [--rejector kdtree|fransac|both] [--features] [--reanchor depth|point] [--init-frames window|all]
+//            [--replay FEATURES_CSV]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
-// 0.5, 6 iterations, KD-tree rejector), out = roft_vio_out. The KLT tracker is VINS-Mono's front end
+// 0.5, 6 iterations, anchored refinement dropping what neither alignment accepts, KD-tree then
+// F-RANSAC rejection; the paper's tracker is --refine off --rejector kdtree), out = roft_vio_out. The KLT tracker is VINS-Mono's front end
 // (CLAHE as the config's `equalize`, 21x21 pyramidal KLT, fundamental-matrix RANSAC at F_threshold).
 // --publish-hz: frames per second handed to the estimator (default: the config's `freq`; 0: all).
 // --refine on|drop: RAFT's points refined on the full-resolution images (flow::RefinedFlow, roft's
-// addition to the paper's tracker; default off); anchor: also aligned against each track's first
-// patch, so that the frame-to-frame errors do not accumulate (flow::AnchoredFlow). --features: also write every frame's feature message.
+// addition to the paper's tracker); anchor: also aligned against each track's first patch, so that
+// the frame-to-frame errors do not accumulate (flow::AnchoredFlow); anchor-drop (the default): a
+// point that neither alignment accepts is lost. --rejector: the KD-tree motion test (the paper's),
+// VINS-Mono's fundamental-matrix RANSAC, or both in sequence (the default); docs/frontend.md section 6. --features: also write every frame's feature message.
 // --reanchor: what a feature keeps when its anchor frame is marginalized (estimator::FeatureManagerOptions::
 // reanchor): its depth on the next frame's ray (VINS-Mono, the default) or its estimated point.
 // --init-frames: the frames the initialization's visual-inertial alignment runs over
@@ -76,7 +80,8 @@ namespace {
 
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
-    "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor] [--features]\n"
+    "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor|anchor-drop]\n"
+    "                [--rejector kdtree|fransac|both] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
@@ -86,9 +91,14 @@ const char* kUsage =
     "  --frames N        only the first N images\n"
     "  --publish-hz HZ   frames per second given to the estimator (default: the config's freq; 0: all)\n"
     "  --scale S, --iters N, --weights FILE   RAFT: input scale (0.5), GRU iterations (6), checkpoint\n"
-    "  --refine on|off|drop|anchor  RAFT: refine each point on the full-resolution images (default off);\n"
+    "  --refine R        RAFT: off (the paper's), or refine each point on the full-resolution images:\n"
+    "                    on: frame to frame (flow::RefinedFlow);\n"
     "                    drop: a point whose refinement fails (in the image, textured) is lost;\n"
-    "                    anchor: also aligned against its track's first patch (flow::AnchoredFlow)\n"
+    "                    anchor: also aligned against its track's first patch (flow::AnchoredFlow);\n"
+    "                    anchor-drop (default): anchor, and a point neither alignment accepts is lost\n"
+    "  --rejector R      RAFT's outlier rejector: kdtree (the paper's), fransac (VINS-Mono's fundamental-\n"
+    "                    matrix RANSAC at the config's F_threshold) or both (default: KD-tree, then F-RANSAC)\n"
+    "                    (the paper's RAFT tracker: --refine off --rejector kdtree)\n"
     "  --features        also write DIR/features.csv (every frame's feature message)\n"
     "  --reanchor R      depth (default, VINS-Mono) or point: what a feature keeps when its anchor frame\n"
     "                    is marginalized (docs/estimator.md)\n"
@@ -103,7 +113,8 @@ struct Options {
   double publish_hz = -1;  // < 0: the config's freq
   float scale = 0.5f;
   int iters = 6;
-  std::string refine = "off";  // off, on, drop or anchor
+  std::string refine = "anchor-drop";  // off, on, drop, anchor or anchor-drop
+  std::string rejector = "both";       // RAFT's: kdtree, fransac or both
   bool features = false;
   estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
   bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
@@ -258,8 +269,10 @@ int main(int argc, char** argv) {
     else if (s == "--iters") o.iters = cli.integer(s, value(), 1);
     else if (s == "--weights") o.weights = value();
     else if (s == "--refine") {
-      o.refine = cli.choice<std::string>(s, value(), {{"off", "off"}, {"on", "on"}, {"drop", "drop"}, {"anchor", "anchor"}});
+      o.refine = cli.choice<std::string>(s, value(), {{"off", "off"}, {"on", "on"}, {"drop", "drop"}, {"anchor", "anchor"}, {"anchor-drop", "anchor-drop"}});
     }
+    else if (s == "--rejector")
+      o.rejector = cli.choice<std::string>(s, value(), {{"kdtree", "kdtree"}, {"fransac", "fransac"}, {"both", "both"}});
     else if (s == "--features") o.features = true;
     else if (s == "--reanchor") {
       using R = estimator::FeatureManagerOptions::Reanchor;
@@ -277,11 +290,14 @@ int main(int argc, char** argv) {
     examples::print_warnings("roft_vio", warnings);
     const io::VinsConfig cfg = io::read_vins_config(o.config);
     const Camera cam = cfg.camera<Camera>();
-    std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s%s\n", ds.root.c_str(),
+    std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s%s%s\n", ds.root.c_str(),
                 ds.cameras[0].images.size(), ds.imu.size(), ds.groundtruth.empty() ? "" : ", ground truth",
                 o.config.c_str(), o.tracker.c_str(), o.tracker != "raft" || o.refine == "off" ? ""
                 : o.refine == "on" ? " (refined)"
-                : o.refine == "drop" ? " (refined, drop)" : " (refined, anchored)");
+                : o.refine == "drop" ? " (refined, drop)" : o.refine == "anchor" ? " (refined, anchored)"
+                : " (refined, anchored, drop)",
+                o.tracker != "raft" ? "" : o.rejector == "kdtree" ? ", KD-tree rejector"
+                : o.rejector == "fransac" ? ", F-RANSAC rejector" : ", KD-tree + F-RANSAC rejectors");
     frontend::TrackerParams tp;
     tp.max_cnt = cfg.max_cnt;
     tp.min_dist = cfg.min_dist;
@@ -308,20 +324,23 @@ int main(int argc, char** argv) {
       vo.iters = o.iters;
       using Raft = flow::RaftFlow<raft::RaftSmall>;
       flow::RefineParams rp;
-      rp.drop_untrusted = o.refine == "drop";
-      if (o.refine == "anchor") {
-        frontend::FeatureTracker<flow::AnchoredFlow<Raft>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
-            flow::AnchoredFlow<Raft>(Raft(o.weights, vo), rp), {}, {}, cam, tp);
-        r = run(t, ds, cfg, o);
-      } else if (o.refine != "off") {
-        frontend::FeatureTracker<flow::RefinedFlow<Raft>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
-            flow::RefinedFlow<Raft>(Raft(o.weights, vo), rp), {}, {}, cam, tp);
-        r = run(t, ds, cfg, o);
-      } else {
-        frontend::FeatureTracker<Raft, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
-            Raft(o.weights, vo), {}, {}, cam, tp);
-        r = run(t, ds, cfg, o);
-      }
+      rp.drop_untrusted = o.refine == "drop" || o.refine == "anchor-drop";
+      frontend::FundamentalRansacParams fp;
+      fp.threshold_px = cfg.F_threshold;
+      // One tracker type per (flow, rejector) pair, composed at compile time.
+      auto with_flow = [&](auto flow) {
+        auto go = [&](auto rejector) {
+          frontend::FeatureTracker<decltype(flow), decltype(rejector), frontend::GfttDetector, Camera> t(
+              std::move(flow), std::move(rejector), {}, cam, tp);
+          r = run(t, ds, cfg, o);
+        };
+        if (o.rejector == "kdtree") go(frontend::KdTreeMotionRejector{});
+        else if (o.rejector == "fransac") go(frontend::FundamentalRansacRejector(fp));
+        else go(frontend::Both<frontend::KdTreeMotionRejector, frontend::FundamentalRansacRejector>{{}, frontend::FundamentalRansacRejector(fp)});
+      };
+      if (o.refine == "anchor" || o.refine == "anchor-drop") with_flow(flow::AnchoredFlow<Raft>(Raft(o.weights, vo), rp));
+      else if (o.refine != "off") with_flow(flow::RefinedFlow<Raft>(Raft(o.weights, vo), rp));
+      else with_flow(Raft(o.weights, vo));
     }
     write_outputs(r, ds, o);
     const std::int64_t t0 = ds.cameras[0].images.front().t_ns;
@@ -358,6 +377,7 @@ int main(int argc, char** argv) {
       const double sim3_scale = eval::align(ev.ref, ev.est, sim3).transform.s;
       nlohmann::json j = {{"tracker", o.tracker},
                           {"refine", o.refine},
+                          {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},
                           {"ate_rmse", ev.ate.stats.rmse},

@@ -211,19 +211,26 @@ if(TARGET roft_vio)
   # VINS-Mono's published run scores 0.004-0.005 m (SE3) over this window; the bound is 0.02 m (issue 7).
   set_tests_properties(examples.roft_vio.klt PROPERTIES PASS_REGULAR_EXPRESSION
     "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  # The default RAFT tracker (anchored refinement with drop, KD-tree + F-RANSAC; docs/frontend.md section 6):
+  # 0.0051 m over these 120 frames, 0.0057 over all 200 (the paper's tracker 0.0082 / 0.0144, KLT 0.0051).
   add_test(NAME examples.roft_vio.raft
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames 120 --out ${_vout}_raft)
   set_tests_properties(examples.roft_vio.raft PROPERTIES PASS_REGULAR_EXPRESSION
-    "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
-  # The anchored refinement (flow::AnchoredFlow) through the program; measured over all 200 frames:
+    "tracker raft \\(refined, anchored, drop\\), KD-tree \\+ F-RANSAC rejectors.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  # The paper's RAFT tracker (RAFT's flow alone, KD-tree rejector).
+  add_test(NAME examples.roft_vio.raft_paper
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine off --rejector kdtree --frames 120 --out ${_vout}_paper)
+  set_tests_properties(examples.roft_vio.raft_paper PROPERTIES PASS_REGULAR_EXPRESSION
+    "tracker raft, KD-tree rejector.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  # The anchored refinement without drop, KD-tree alone; measured over all 200 frames:
   # 0.0083 m (RAFT alone 0.0144, RefinedFlow 0.0096, KLT 0.0050; docs/frontend.md).
   add_test(NAME examples.roft_vio.refine_anchor
-           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine anchor --frames 120 --out ${_vout}_anchor)
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine anchor --rejector kdtree --frames 120 --out ${_vout}_anchor)
   set_tests_properties(examples.roft_vio.refine_anchor PROPERTIES PASS_REGULAR_EXPRESSION
-    "tracker raft \\(refined, anchored\\).*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+    "tracker raft \\(refined, anchored\\), KD-tree rejector.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   # What a user reads: no glog preamble, no Ceres warnings for the initialization's expected failed
   # steps (reported as events), no reader warnings on the bundled excerpt.
-  set_tests_properties(examples.roft_vio.raft examples.roft_vio.klt PROPERTIES FAIL_REGULAR_EXPRESSION
+  set_tests_properties(examples.roft_vio.raft examples.roft_vio.raft_paper examples.roft_vio.klt PROPERTIES FAIL_REGULAR_EXPRESSION
     "InitGoogleLogging|Linear solver failure|warning:")
   # --replay: the estimator alone on a recorded features.csv reproduces the tracked run bit for bit.
   add_test(NAME examples.roft_vio.replay
@@ -251,8 +258,10 @@ if(TARGET roft_vio)
   set_tests_properties(examples.roft_vio.help PROPERTIES PASS_REGULAR_EXPRESSION "usage: roft_vio")
   roft_cli_error_test(examples.roft_vio.bad_tracker 2 "--tracker expects raft or klt, got 'orb'"
     "$<TARGET_FILE:roft_vio> --tracker orb")
-  roft_cli_error_test(examples.roft_vio.bad_refine 2 "--refine expects off, on, drop or anchor, got 'yes'"
+  roft_cli_error_test(examples.roft_vio.bad_refine 2 "--refine expects off, on, drop, anchor or anchor-drop, got 'yes'"
     "$<TARGET_FILE:roft_vio> --refine yes")
+  roft_cli_error_test(examples.roft_vio.bad_rejector 2 "--rejector expects kdtree, fransac or both, got 'ransac'"
+    "$<TARGET_FILE:roft_vio> --rejector ransac")
   roft_cli_error_test(examples.roft_vio.bad_reanchor 2 "--reanchor expects depth or point, got 'anchor'"
     "$<TARGET_FILE:roft_vio> --reanchor anchor")
   roft_cli_error_test(examples.roft_vio.bad_init_frames 2 "--init-frames expects window or all, got 'some'"

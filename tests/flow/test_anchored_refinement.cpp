@@ -114,6 +114,47 @@ TEST_SUITE("frontend") {
     CHECK_THROWS_WITH(AnchoredFlow<FixedFlow>(base, bad_refine), doctest::Contains("half_window and max_iterations must be >= 1"));
   }
 
+  TEST_CASE("AnchoredFlow with drop_untrusted: a point is lost only when neither the step nor the anchor accepts it") {
+    FixedFlow base;
+    base.d = {0.37f + 0.5f, 0.23f};  // within the step's 1.5 px
+    RefineParams rp;
+    rp.drop_untrusted = true;
+    AnchoredFlow<FixedFlow> flow(base, rp);
+    std::mt19937 rng(7);
+    flow.reset(render(0, 0, rng));
+    std::vector<Eigen::Vector2f> q{{50, 50}, {120, 70}}, out(2);
+    std::vector<std::uint8_t> ok(2);
+    flow.track(render(0.37, 0.23, rng), q, out, ok);
+    CHECK(flow.anchor_stats().started == 2);
+    CHECK(ok[0] == 1);
+    CHECK(ok[1] == 1);
+    // Base 2 px off: the step refuses (moved too far, > 1.5 px), the anchor (3 px) corrects the
+    // tracks it knows; a new query has no anchor and is lost.
+    flow.base().d = {0.37f + 2.0f, 0.23f};
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] = q[i] + out[i];
+    q.push_back({150, 100});
+    out.resize(3), ok.resize(3);
+    flow.track(render(0.74, 0.46, rng), q, out, ok);
+    const RefineStats& st = flow.last_stats();
+    CHECK(st.moved_too_far + st.diverged + st.low_correlation == 3);
+    CHECK(flow.anchor_stats().anchored == 2);
+    CHECK(flow.anchor_stats().dropped == 1);
+    CHECK(ok[0] == 1);
+    CHECK(ok[1] == 1);
+    CHECK(ok[2] == 0);
+    for (int i = 0; i < 2; ++i) CHECK((out[i] - Eigen::Vector2f(0.37f, 0.23f)).norm() < 0.1f);
+    // Another scene: the step and the anchors both fail; every track is lost (without drop_untrusted
+    // they were anchored again, test above).
+    flow.base().d = {0.37f, 0.23f};
+    q.pop_back(), out.pop_back(), ok.pop_back();
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] = q[i] + out[i];
+    flow.track(render(1.11, 0.69, rng, 1), q, out, ok);
+    CHECK(flow.anchor_stats().dropped == 2);
+    CHECK(flow.anchor_stats().reanchored == 0);
+    CHECK(ok[0] == 0);
+    CHECK(ok[1] == 0);
+  }
+
   TEST_CASE("align_template refuses a template of the wrong size, naming both sizes") {
     std::mt19937 rng(5);
     const RefineImage img(render(0, 0, rng));

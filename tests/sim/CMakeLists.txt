@@ -1,6 +1,6 @@
 # The sequence generator (include/roft/sim, issue 3). include()d from tests/CMakeLists.txt, so the
 # paths here are relative to tests/ and ROFT_TEST_DATA_DIR is tests/data.
-roft_test(test_sim sim/test_trajectory.cpp sim/test_imu_synthesizer.cpp sim/test_renderer.cpp sim/test_lighting.cpp sim/test_flow_vs_raft.cpp sim/test_scenario_asl.cpp sim/test_presets.cpp)
+roft_test(test_sim sim/test_trajectory.cpp sim/test_imu_synthesizer.cpp sim/test_renderer.cpp sim/test_lighting.cpp sim/test_flow_vs_raft.cpp sim/test_scenario_asl.cpp sim/test_presets.cpp sim/test_exposure.cpp)
 target_compile_definitions(test_sim PRIVATE
   ROFT_SIM_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/examples/scenarios"
   ROFT_SIM_SCRATCH_DIR="${CMAKE_CURRENT_BINARY_DIR}/sim_scratch")
@@ -62,4 +62,21 @@ if(TARGET roft_simulate)
              COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/${_uv}' && $<TARGET_FILE:roft_simulate> --scenario '${PROJECT_SOURCE_DIR}/examples/scenarios/${_uv}.json' --random 1 --closed-loop --duration 0.2 --out '${CMAKE_CURRENT_BINARY_DIR}/${_uv}' && grep -q 'resolution: \\[752, 480\\]' '${CMAKE_CURRENT_BINARY_DIR}/${_uv}/mav0/cam0/sensor.yaml'")
     set_tests_properties(examples.roft_simulate.${_uv} PROPERTIES PASS_REGULAR_EXPRESSION "4 frames, 41 IMU samples")
   endforeach()
+endif()
+
+# roft_relight (issue 19): a variant of a committed real sequence, and its errors.
+if(TARGET roft_relight)
+  set(_rlout ${CMAKE_CURRENT_BINARY_DIR}/roft_relight_out)
+  set(_rlin ${PROJECT_SOURCE_DIR}/tests/data/euroc/V1_01_mini)
+  add_test(NAME examples.roft_relight.dark
+           COMMAND sh -c "rm -rf '${_rlout}' && $<TARGET_FILE:roft_relight> --dataset '${_rlin}' --out '${_rlout}' --variant dark && cmp '${_rlin}/mav0/imu0/data.csv' '${_rlout}/mav0/imu0/data.csv' && cmp '${_rlin}/mav0/cam0/data.csv' '${_rlout}/mav0/cam0/data.csv' && test $(ls '${_rlout}/mav0/cam0/data' | wc -l) -eq $(ls '${_rlin}/mav0/cam0/data' | wc -l)")
+  set_tests_properties(examples.roft_relight.dark PROPERTIES PASS_REGULAR_EXPRESSION "variant dark: [0-9]+ images, gain 1.000..1.000, exposure 0.250, noise on")
+  add_test(NAME examples.roft_relight.not_empty COMMAND sh -c "$<TARGET_FILE:roft_relight> --dataset '${_rlin}' --out '${_rlin}' --variant jumps; echo rc=$?")
+  set_tests_properties(examples.roft_relight.not_empty PROPERTIES PASS_REGULAR_EXPRESSION "V1_01_mini: exists and is not empty.*rc=1")
+  add_test(NAME examples.roft_relight.bad_variant COMMAND sh -c "$<TARGET_FILE:roft_relight> --dataset x --out y --variant fog; echo rc=$?")
+  set_tests_properties(examples.roft_relight.bad_variant PROPERTIES PASS_REGULAR_EXPRESSION "--variant expects jumps, ae or dark, got 'fog'.*rc=2")
+  add_test(NAME examples.roft_relight.bad_levels COMMAND sh -c "$<TARGET_FILE:roft_relight> --dataset x --out y --variant jumps --levels 1,-2; echo rc=$?")
+  set_tests_properties(examples.roft_relight.bad_levels PROPERTIES PASS_REGULAR_EXPRESSION "--levels expects comma-separated gains in \\[0.001, 1000\\], got '-2'.*rc=2")
+  add_test(NAME examples.roft_relight.missing COMMAND sh -c "$<TARGET_FILE:roft_relight> --dataset /nonexistent/seq --out '${_rlout}_missing' --variant ae; echo rc=$?")
+  set_tests_properties(examples.roft_relight.missing PROPERTIES PASS_REGULAR_EXPRESSION "roft_relight: .*/nonexistent/seq.*rc=1")
 endif()

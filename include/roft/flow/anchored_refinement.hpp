@@ -12,6 +12,9 @@
 //   d  = align_template(T_anchor, next, q, d1)                (accepted within anchor.max_correction_px
 //                                                              of d1 and with NCC >= anchor.min_ncc)
 //
+// With refine.drop_untrusted, a point is lost (ok = 0) only when neither the step nor the anchor
+// accepts it (the step's outcome untrusted: diverged, moved too far, low correlation; and the anchor
+// fails or the track has none); a flat or border point keeps its estimate as in RefinedFlow.
 // When the anchor no longer aligns (the view changed too much: perspective, scale, occlusion), the
 // track is re-anchored on its current patch in the next image at d1, and the correction starts again
 // from there. A track is recognized from call to call by its position: a query equal, bit for bit, to
@@ -45,6 +48,7 @@ struct AnchorParams {
 /// Per frame: how many tracked points the anchor corrected, how many were re-anchored, how many new.
 struct AnchorStats {
   int anchored = 0, reanchored = 0, started = 0;
+  int dropped = 0;                ///< lost: neither the step nor the anchor accepted them (drop_untrusted)
   double mean_correction_px = 0;  ///< |d - d1| over the anchored points
 };
 
@@ -52,7 +56,7 @@ template <FlowPolicy Base>
 class AnchoredFlow {
  public:
   explicit AnchoredFlow(Base base, const RefineParams& refine = {}, const AnchorParams& anchor = {})
-      : refined_(std::move(base), refine), refine_(refine), anchor_(anchor) {
+      : refined_(std::move(base), keep_untrusted(refine)), refine_(refine), anchor_(anchor) {
     require(anchor.max_correction_px > 0, "AnchoredFlow: the anchor's max correction must be > 0");
   }
 
@@ -73,6 +77,7 @@ class AnchoredFlow {
     std::unordered_map<std::uint64_t, Eigen::VectorXd> next_anchors;
     next_anchors.reserve(queries.size());
     double corrected = 0;
+    const std::span<const RefineOutcome> step = refined_.last_outcomes();
     for (std::size_t i = 0; i < queries.size(); ++i) {
       if (!ok[i]) continue;
       const Eigen::Vector2d q = queries[i].cast<double>();
@@ -87,10 +92,18 @@ class AnchoredFlow {
           T = std::move(it->second);
           have = true;
           ++stats_.anchored;
+        } else if (refine_.drop_untrusted && untrusted(step[i])) {
+          ok[i] = 0;  // neither the step nor the anchor vouches for it
+          ++stats_.dropped;
+          continue;
         } else {
           ++stats_.reanchored;  // the view moved on: anchor again on the current patch
           have = sample_template(cur, q + d, refine_, T) == RefineOutcome::refined;
         }
+      } else if (refine_.drop_untrusted && untrusted(step[i])) {
+        ok[i] = 0;
+        ++stats_.dropped;
+        continue;
       } else {
         ++stats_.started;
         have = sample_template(prev, q, refine_, T) == RefineOutcome::refined;
@@ -109,6 +122,10 @@ class AnchoredFlow {
   const Base& base() const { return refined_.base(); }
 
  private:
+  static RefineParams keep_untrusted(RefineParams p) {
+    p.drop_untrusted = false;  // AnchoredFlow decides, after the anchor had its say
+    return p;
+  }
   /// A pixel position's identity: its two floats' bits.
   static std::uint64_t key(const Eigen::Vector2f& p) {
     return (static_cast<std::uint64_t>(std::bit_cast<std::uint32_t>(p.x())) << 32) | std::bit_cast<std::uint32_t>(p.y());

@@ -33,6 +33,7 @@
 #include <span>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "roft/core/error.hpp"
 #include "roft/flow/flow_policy.hpp"
@@ -63,6 +64,11 @@ enum class RefineOutcome : std::uint8_t {
   moved_too_far,    ///< converged farther than max_correction_px from Base's estimate
   low_correlation,  ///< NCC below min_ncc
 };
+
+/// An outcome that says the point's estimate is doubtful (not merely unrefinable: flat or outside).
+constexpr bool untrusted(RefineOutcome o) {
+  return o == RefineOutcome::diverged || o == RefineOutcome::moved_too_far || o == RefineOutcome::low_correlation;
+}
 
 struct RefineStats {
   int refined = 0, not_tracked = 0, outside = 0, flat = 0, diverged = 0, moved_too_far = 0, low_correlation = 0;
@@ -262,6 +268,7 @@ class RefinedFlow {
     base_.track(next, queries, flow, ok);
     RefineImage cur(next);
     stats_ = {};
+    outcomes_.assign(queries.size(), RefineOutcome::not_tracked);
     double moved = 0;
     for (std::size_t i = 0; i < queries.size(); ++i) {
       if (!ok[i]) {
@@ -271,9 +278,8 @@ class RefinedFlow {
       const RefineResult r =
           refine_point(prev_, cur, queries[i].cast<double>(), flow[i].cast<double>(), params_);
       stats_.count(r.outcome);
-      if (params_.drop_untrusted && (r.outcome == RefineOutcome::diverged || r.outcome == RefineOutcome::moved_too_far ||
-                                     r.outcome == RefineOutcome::low_correlation))
-        ok[i] = 0;
+      outcomes_[i] = r.outcome;
+      if (params_.drop_untrusted && untrusted(r.outcome)) ok[i] = 0;
       if (r.outcome == RefineOutcome::refined) {
         moved += (r.d - flow[i].cast<double>()).norm();
         flow[i] = r.d.cast<float>();
@@ -285,6 +291,8 @@ class RefinedFlow {
 
   /// What happened to the last frame's points.
   const RefineStats& last_stats() const { return stats_; }
+  /// Each query's outcome in the last track() call (index-aligned with its queries).
+  std::span<const RefineOutcome> last_outcomes() const { return outcomes_; }
   const RefineParams& params() const { return params_; }
   /// The last image given to reset() or track(), prepared for refinement.
   const RefineImage& image() const { return prev_; }
@@ -296,6 +304,7 @@ class RefinedFlow {
   RefineParams params_;
   RefineImage prev_;
   RefineStats stats_;
+  std::vector<RefineOutcome> outcomes_;
 };
 
 }  // namespace roft::flow
