@@ -114,7 +114,8 @@ TEST_SUITE("frontend") {
     CHECK_THROWS_WITH(AnchoredFlow<FixedFlow>(base, bad_refine), doctest::Contains("half_window and max_iterations must be >= 1"));
   }
 
-  TEST_CASE("AnchoredFlow with drop_untrusted: a point is lost only when neither the step nor the anchor accepts it") {
+  TEST_CASE("AnchoredFlow with drop_untrusted: a point is lost only when neither the step nor the anchor accepts it, "
+            "and not when most of the frame's points would be") {
     FixedFlow base;
     base.d = {0.37f + 0.5f, 0.23f};  // within the step's 1.5 px
     RefineParams rp;
@@ -143,16 +144,34 @@ TEST_SUITE("frontend") {
     CHECK(ok[1] == 1);
     CHECK(ok[2] == 0);
     for (int i = 0; i < 2; ++i) CHECK((out[i] - Eigen::Vector2f(0.37f, 0.23f)).norm() < 0.1f);
-    // Another scene: the step and the anchors both fail; every track is lost (without drop_untrusted
-    // they were anchored again, test above).
+    // Another scene: the step and the anchors both fail for every track. That is the frame's fault
+    // (more than max_drop_fraction = 0.5 of its points): none is lost, all are anchored again.
     flow.base().d = {0.37f, 0.23f};
     q.pop_back(), out.pop_back(), ok.pop_back();
     for (std::size_t i = 0; i < q.size(); ++i) q[i] = q[i] + out[i];
     flow.track(render(1.11, 0.69, rng, 1), q, out, ok);
-    CHECK(flow.anchor_stats().dropped == 2);
-    CHECK(flow.anchor_stats().reanchored == 0);
+    CHECK(flow.anchor_stats().drop_vetoed == 2);
+    CHECK(flow.anchor_stats().dropped == 0);
+    CHECK(flow.anchor_stats().reanchored == 2);
+    CHECK(ok[0] == 1);
+    CHECK(ok[1] == 1);
+    // With max_drop_fraction = 1 the same frame loses them all.
+    AnchorParams all;
+    all.max_drop_fraction = 1.0;
+    AnchoredFlow<FixedFlow> strict(base, rp, all);
+    std::mt19937 rng2(7);
+    strict.reset(render(0, 0, rng2));
+    std::vector<Eigen::Vector2f> q0{{50, 50}, {120, 70}};
+    strict.track(render(0.37, 0.23, rng2), q0, out, ok);
+    for (std::size_t i = 0; i < q0.size(); ++i) q0[i] = q0[i] + out[i];
+    strict.track(render(1.11, 0.69, rng2, 1), q0, out, ok);
+    CHECK(strict.anchor_stats().dropped == 2);
+    CHECK(strict.anchor_stats().drop_vetoed == 0);
     CHECK(ok[0] == 0);
     CHECK(ok[1] == 0);
+    AnchorParams bad;
+    bad.max_drop_fraction = 1.5;
+    CHECK_THROWS_WITH(AnchoredFlow<FixedFlow>(base, rp, bad), doctest::Contains("max_drop_fraction must be in [0, 1]"));
   }
 
   TEST_CASE("align_template refuses a template of the wrong size, naming both sizes") {

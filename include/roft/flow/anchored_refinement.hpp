@@ -14,7 +14,9 @@
 //
 // With refine.drop_untrusted, a point is lost (ok = 0) only when neither the step nor the anchor
 // accepts it (the step's outcome untrusted: diverged, moved too far, low correlation; and the anchor
-// fails or the track has none); a flat or border point keeps its estimate as in RefinedFlow.
+// fails or the track has none); a flat or border point keeps its estimate as in RefinedFlow. When
+// more than anchor.max_drop_fraction of the frame's tracked points would be lost, none is: they keep
+// the flow's estimate and are anchored again (a blurred or noisy frame, not bad points).
 // When the anchor no longer aligns (the view changed too much: perspective, scale, occlusion), the
 // track is re-anchored on its current patch in the next image at d1, and the correction starts again
 // from there. A track is recognized from call to call by its position: a query equal, bit for bit, to
@@ -32,6 +34,7 @@
 #include <span>
 #include <unordered_map>
 #include <utility>
+#include <vector>
 
 #include "roft/core/error.hpp"
 #include "roft/flow/flow_policy.hpp"
@@ -43,12 +46,16 @@ namespace roft::flow {
 struct AnchorParams {
   double max_correction_px = 3.0;  ///< farthest the anchor alignment may move the chained estimate
   double min_ncc = 0.85;           ///< zero-mean NCC of the anchor patch and the aligned patch
+  /// With drop_untrusted: when more than this fraction of a frame's tracked points would be lost,
+  /// none is (they keep the flow's estimate): the frame is at fault, not the points.
+  double max_drop_fraction = 0.5;
 };
 
 /// Per frame: how many tracked points the anchor corrected, how many were re-anchored, how many new.
 struct AnchorStats {
   int anchored = 0, reanchored = 0, started = 0;
   int dropped = 0;                ///< lost: neither the step nor the anchor accepted them (drop_untrusted)
+  int drop_vetoed = 0;            ///< would have been lost, but were more than max_drop_fraction of the frame
   double mean_correction_px = 0;  ///< |d - d1| over the anchored points
 };
 
@@ -58,6 +65,8 @@ class AnchoredFlow {
   explicit AnchoredFlow(Base base, const RefineParams& refine = {}, const AnchorParams& anchor = {})
       : refined_(std::move(base), keep_untrusted(refine)), refine_(refine), anchor_(anchor) {
     require(anchor.max_correction_px > 0, "AnchoredFlow: the anchor's max correction must be > 0");
+    require(anchor.max_drop_fraction >= 0 && anchor.max_drop_fraction <= 1,
+            "AnchoredFlow: max_drop_fraction must be in [0, 1]");
   }
 
   void reset(const cv::Mat& first) {
@@ -78,8 +87,11 @@ class AnchoredFlow {
     next_anchors.reserve(queries.size());
     double corrected = 0;
     const std::span<const RefineOutcome> step = refined_.last_outcomes();
+    doubtful_.clear();
+    int tracked = 0;
     for (std::size_t i = 0; i < queries.size(); ++i) {
       if (!ok[i]) continue;
+      ++tracked;
       const Eigen::Vector2d q = queries[i].cast<double>();
       Eigen::Vector2d d = flow[i].cast<double>();
       Eigen::VectorXd T;
@@ -93,16 +105,14 @@ class AnchoredFlow {
           have = true;
           ++stats_.anchored;
         } else if (refine_.drop_untrusted && untrusted(step[i])) {
-          ok[i] = 0;  // neither the step nor the anchor vouches for it
-          ++stats_.dropped;
+          doubtful_.push_back(i);  // neither the step nor the anchor vouches for it
           continue;
         } else {
           ++stats_.reanchored;  // the view moved on: anchor again on the current patch
           have = sample_template(cur, q + d, refine_, T) == RefineOutcome::refined;
         }
       } else if (refine_.drop_untrusted && untrusted(step[i])) {
-        ok[i] = 0;
-        ++stats_.dropped;
+        doubtful_.push_back(i);
         continue;
       } else {
         ++stats_.started;
@@ -110,6 +120,24 @@ class AnchoredFlow {
       }
       flow[i] = d.cast<float>();
       if (have) next_anchors.emplace(key(queries[i] + flow[i]), std::move(T));
+    }
+    // The doubtful points are lost, unless they are most of the frame's: then the frame (blur, noise,
+    // a sudden change) is at fault rather than the points, and they keep the flow's estimate and are
+    // anchored again, as without drop_untrusted.
+    if (static_cast<double>(doubtful_.size()) <= anchor_.max_drop_fraction * tracked) {
+      for (std::size_t i : doubtful_) ok[i] = 0;
+      stats_.dropped = static_cast<int>(doubtful_.size());
+    } else {
+      stats_.drop_vetoed = static_cast<int>(doubtful_.size());
+      for (std::size_t i : doubtful_) {
+        const bool known = anchors_.count(key(queries[i])) > 0;
+        ++(known ? stats_.reanchored : stats_.started);
+        Eigen::VectorXd T;
+        const bool have = known ? sample_template(cur, queries[i].cast<double>() + flow[i].cast<double>(), refine_, T) ==
+                                      RefineOutcome::refined
+                                : sample_template(prev, queries[i].cast<double>(), refine_, T) == RefineOutcome::refined;
+        if (have) next_anchors.emplace(key(queries[i] + flow[i]), std::move(T));
+      }
     }
     stats_.mean_correction_px = stats_.anchored > 0 ? corrected / stats_.anchored : 0.0;
     anchors_ = std::move(next_anchors);
@@ -136,6 +164,7 @@ class AnchoredFlow {
   AnchorParams anchor_;
   std::unordered_map<std::uint64_t, Eigen::VectorXd> anchors_;
   AnchorStats stats_;
+  std::vector<std::size_t> doubtful_;
 };
 
 }  // namespace roft::flow
