@@ -96,7 +96,9 @@ class AnchoredFlow {
       Eigen::Vector2d d = flow[i].cast<double>();
       Eigen::VectorXd T;
       bool have = false;
-      if (auto it = anchors_.find(key(queries[i])); it != anchors_.end()) {
+      const auto it = anchors_.find(key(queries[i]));
+      const bool known = it != anchors_.end();
+      if (known) {
         const RefineResult r = align_template(it->second, cur, q, d, ap);
         if (r.outcome == RefineOutcome::refined) {
           corrected += (r.d - d).norm();
@@ -104,19 +106,16 @@ class AnchoredFlow {
           T = std::move(it->second);
           have = true;
           ++stats_.anchored;
-        } else if (refine_.drop_untrusted && untrusted(step[i])) {
-          doubtful_.push_back(i);  // neither the step nor the anchor vouches for it
-          continue;
-        } else {
-          ++stats_.reanchored;  // the view moved on: anchor again on the current patch
-          have = sample_template(cur, q + d, refine_, T) == RefineOutcome::refined;
         }
-      } else if (refine_.drop_untrusted && untrusted(step[i])) {
-        doubtful_.push_back(i);
-        continue;
-      } else {
-        ++stats_.started;
-        have = sample_template(prev, q, refine_, T) == RefineOutcome::refined;
+      }
+      if (!have) {  // a new track, or the view moved on: anchor (again) on the current patch
+        have = known ? sample_template(cur, q + d, refine_, T) == RefineOutcome::refined
+                     : sample_template(prev, q, refine_, T) == RefineOutcome::refined;
+        if (refine_.drop_untrusted && untrusted(step[i])) {  // neither the step nor the anchor vouches for it
+          doubtful_.push_back({i, known, have, std::move(T)});
+          continue;
+        }
+        ++(known ? stats_.reanchored : stats_.started);
       }
       flow[i] = d.cast<float>();
       if (have) next_anchors.emplace(key(queries[i] + flow[i]), std::move(T));
@@ -125,18 +124,13 @@ class AnchoredFlow {
     // a sudden change) is at fault rather than the points, and they keep the flow's estimate and are
     // anchored again, as without drop_untrusted.
     if (static_cast<double>(doubtful_.size()) <= anchor_.max_drop_fraction * tracked) {
-      for (std::size_t i : doubtful_) ok[i] = 0;
+      for (const Doubtful& p : doubtful_) ok[p.i] = 0;
       stats_.dropped = static_cast<int>(doubtful_.size());
     } else {
       stats_.drop_vetoed = static_cast<int>(doubtful_.size());
-      for (std::size_t i : doubtful_) {
-        const bool known = anchors_.count(key(queries[i])) > 0;
-        ++(known ? stats_.reanchored : stats_.started);
-        Eigen::VectorXd T;
-        const bool have = known ? sample_template(cur, queries[i].cast<double>() + flow[i].cast<double>(), refine_, T) ==
-                                      RefineOutcome::refined
-                                : sample_template(prev, queries[i].cast<double>(), refine_, T) == RefineOutcome::refined;
-        if (have) next_anchors.emplace(key(queries[i] + flow[i]), std::move(T));
+      for (Doubtful& p : doubtful_) {
+        ++(p.known ? stats_.reanchored : stats_.started);
+        if (p.have) next_anchors.emplace(key(queries[p.i] + flow[p.i]), std::move(p.T));
       }
     }
     stats_.mean_correction_px = stats_.anchored > 0 ? corrected / stats_.anchored : 0.0;
@@ -164,7 +158,13 @@ class AnchoredFlow {
   AnchorParams anchor_;
   std::unordered_map<std::uint64_t, Eigen::VectorXd> anchors_;
   AnchorStats stats_;
-  std::vector<std::size_t> doubtful_;
+  /// A point neither alignment accepted, with the template it would be anchored on if kept.
+  struct Doubtful {
+    std::size_t i;
+    bool known, have;
+    Eigen::VectorXd T;
+  };
+  std::vector<Doubtful> doubtful_;
 };
 
 }  // namespace roft::flow
