@@ -4,7 +4,7 @@
     /usr/bin/python3 bench/experiment.py [--build build] [--data sim_data/exp] [--seeds 1,2,3]
         [--duration 20] [--sequences MH_05_difficult,V1_03_difficult,V2_03_difficult]
         [--presets normal,textureless,lighting,dark,aggressive] [--trackers raft,raft-paper,klt]
-        [--report docs/results.md] [--figures docs/results] [--report-only]
+        [--report docs/results.md] [--figures docs/results] [--report-only] [--no-figures]
         [--umavi dark,lighting,textureless] [--umavi-duration 20] [--umavi-seeds 1,2,3] [--jobs N]
         [--reanchor depth|point] [--runs sim_data/exp_runs_REANCHOR]
 
@@ -13,7 +13,7 @@ For every seed, trajectory and preset it renders the sequence if it is missing (
 runs roft_vio with each tracker (raft: roft_vio's default RAFT tracker, the paper's with the anchored
 refinement and KD-tree + F-RANSAC rejection; raft-paper: the paper's RAFT tracker, RAFT-small at
 scale 0.5 with 6 iterations and the KD-tree rejector; raft-refined: raft-paper with flow::RefinedFlow;
-klt: VINS-Mono's KLT front end) with
+raft-smooth: the default with --refine-smooth 1; klt: VINS-Mono's KLT front end) with
 examples/config/euroc_mono_imu.yaml, scores the tracks against the rendered ground truth
 (bench/track_vs_truth.py), and writes the report: the table (mean RPE, ATE RMSE, Sim3 scale, resets
 and failures per method), the tracker statistics, the run time per frame, and the figures of seed 1
@@ -47,9 +47,11 @@ TRACKERS = {
     "raft": ["--tracker", "raft"],  # roft_vio's default RAFT tracker
     "raft-paper": ["--tracker", "raft", "--refine", "off", "--rejector", "kdtree"],
     "raft-refined": ["--tracker", "raft", "--refine", "on", "--rejector", "kdtree"],
+    "raft-smooth": ["--tracker", "raft", "--refine-smooth", "1"],  # the default, refinement on sigma 1 px smoothed images
     "klt": ["--tracker", "klt"],
 }
-LABELS = {"raft": "RAFT (roft)", "raft-paper": "RAFT (paper)", "raft-refined": "RAFT refined", "klt": "KLT"}
+LABELS = {"raft": "RAFT (roft)", "raft-paper": "RAFT (paper)", "raft-refined": "RAFT refined",
+          "raft-smooth": "RAFT (roft), smoothed", "klt": "KLT"}
 
 
 def sh(cmd, log):
@@ -297,12 +299,52 @@ def load_run(run_dir):
     if frames.exists():
         rows = [l.split(",") for l in frames.read_text().splitlines()[1:] if l]
         r["features_per_frame"] = sum(int(c[1]) for c in rows) / max(1, len(rows))
+        inits = initializations_s(run_dir / "events.txt")
+        if rows and inits:  # the first initialization, seconds after the first image
+            r["first_init_s"] = inits[0] - int(rows[0][0]) * 1e-9
     return r if (r["failed"] or "ate_rmse" in r) else None
 
 
 def mean(v):
     v = [x for x in v if x is not None]
     return sum(v) / len(v) if v else None
+
+
+def std(v):
+    """The sample standard deviation (n - 1) of the values that are not None; None for fewer than two."""
+    v = [x for x in v if x is not None]
+    if len(v) < 2:
+        return None
+    m = sum(v) / len(v)
+    return (sum((x - m) ** 2 for x in v) / (len(v) - 1)) ** 0.5
+
+
+RUNS_CSV_COLUMNS = [
+    "seed", "sequence", "preset", "tracker", "failed", "ate_rmse_m", "rpe_mean_m", "sim3_scale", "resets",
+    "first_init_s", "features_per_frame", "step_error_median_px", "step_gain", "error_after_10_median_px",
+    "error_after_10_p90_px", "error_after_20_median_px", "error_after_20_p90_px", "track_ms", "estimate_ms"]
+
+
+def write_runs_csv(path, rows):
+    """Every run's small metrics, one line each (the numbers of the report's tables come from these): from the
+    run's metrics.json (roft_vio), track.json (bench/track_vs_truth.py) and frames.csv; empty where absent."""
+    def cell(v):
+        if v is None:
+            return ""
+        if isinstance(v, bool):
+            return "1" if v else "0"
+        return f"{v:.6g}" if isinstance(v, float) else str(v)
+    lines = [",".join(RUNS_CSV_COLUMNS)]
+    for seed, seq, preset, t, r in rows:
+        tr = r.get("track", {})
+        vals = [seed, seq, preset, t, r["failed"], r.get("ate_rmse"), r.get("rpe_mean"), r.get("sim3_scale"),
+                r.get("resets"), r.get("first_init_s"), r.get("features_per_frame"), tr.get("step_error_median_px"),
+                tr.get("step_gain"), tr.get("error_after_10_median_px"), tr.get("error_after_10_p90_px"),
+                tr.get("error_after_20_median_px"), tr.get("error_after_20_p90_px"), r.get("track_ms"),
+                r.get("estimate_ms")]
+        lines.append(",".join(cell(v) for v in vals))
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text("\n".join(lines) + "\n")
 
 
 def fmt(v, spec):
@@ -335,7 +377,7 @@ def figures(args, seed, seq, preset, runs_root, umavi=False):
 
 def report(args):
     runs_root = Path(args.runs)
-    table, per_preset, times = [], {}, {t: [] for t in args.trackers}
+    table, per_preset, times, csv_rows = [], {}, {t: [] for t in args.trackers}, []
     seeds_done = set()
     for seq in args.sequences:
         for preset in args.presets:
@@ -346,6 +388,7 @@ def report(args):
                     r = load_run(runs_root / f"s{seed}" / f"{seq}_{preset}" / t)
                     if r is not None:
                         runs.append(r)
+                        csv_rows.append((seed, seq, preset, t, r))
                         seeds_done.add(seed)
                 ok = [r for r in runs if not r["failed"]]
                 row["by"][t] = {
@@ -359,6 +402,8 @@ def report(args):
                 agg += ok
                 times[t] += [r["track_ms"] for r in ok]
             table.append(row)
+    csv_rows.sort(key=lambda x: (x[0], x[1], x[2], x[3]))
+    write_runs_csv(Path(args.figures) / "runs.csv", csv_rows)
     spans = sorted({rendered_seconds(Path(args.data) / f"s{s}" / f"{q}_{p}") for s in args.seeds
                     for q in args.sequences for p in args.presets} - {None})
     L = []
@@ -376,16 +421,20 @@ def report(args):
              "neither accepts is lost) and the KD-tree then fundamental-matrix RANSAC rejectors; "
              "**RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
              "warm start, KD-tree motion rejector (the paper's Algorithm 1); **RAFT refined** = the same with "
-             "`flow::RefinedFlow` (sub-pixel photometric refinement with gain/offset, roft's addition); **KLT** = "
+             "`flow::RefinedFlow` (sub-pixel photometric refinement with gain/offset, roft's addition); "
+             "**RAFT (roft), smoothed** = the default with `--refine-smooth 1` (both images Gaussian-smoothed, "
+             "sigma 1 px, before the alignments); **KLT** = "
              "VINS-Mono's front end (CLAHE, 21x21 pyramidal LK, fundamental-matrix RANSAC). Means over seeds; "
              "a failure is a run whose estimator never initialized.\n")
-    findings = Path(args.report).with_name("results_findings.md")
+    findings = Path(args.report).with_name(Path(args.report).stem + "_findings.md")  # results.md: results_findings.md
     if findings.exists():  # the hand-written reading of the numbers below, kept beside the report
         L.append(findings.read_text().rstrip() + "\n")
     L.append("## Table 1: mean RPE [m] / ATE RMSE [m] (Sim3 scale), resets\n")
     if len(seeds_done) > 1:
         L.append("Means over the seeds that ran; in brackets the ATE RMSE of each seed that did not fail, in seed "
-                 "order. The last column is the ratio of the mean ATEs.\n")
+                 "order, and their sample standard deviation. The last column is the ratio of the mean ATEs. Every "
+                 f"run's numbers: [`{os.path.relpath(Path(args.figures) / 'runs.csv', Path(args.report).parent)}`]"
+                 f"({os.path.relpath(Path(args.figures) / 'runs.csv', Path(args.report).parent)}).\n")
     head = "| sequence | preset | " + " | ".join(LABELS[t] for t in args.trackers) + " | ATE KLT / RAFT |"
     L.append(head)
     L.append("|" + "---|" * (3 + len(args.trackers)))
@@ -396,9 +445,9 @@ def report(args):
             if b["n"] == 0:
                 cells.append("not run")
                 continue
-            c = f"{fmt(b['rpe'], '.4f')} / {fmt(b['ate'], '.3f')} ({fmt(b['scale'], '.3f')})"
-            if len(b["ate_all"]) > 1:  # the ATE of each seed, in seed order
-                c += " [" + " / ".join(f"{a:.3f}" for a in b["ate_all"]) + "]"
+            c = f"{fmt(b['rpe'], '.4f')} / {fmt(b['ate'], '.4f')} ({fmt(b['scale'], '.3f')})"
+            if len(b["ate_all"]) > 1:  # the ATE of each seed, in seed order, and their standard deviation
+                c += (" [" + " / ".join(f"{a:.4f}" for a in b["ate_all"]) + f"; std {fmt(std(b['ate_all']), '.4f')}]")
             if b["resets"]:
                 c += f", {b['resets']} reset(s)"
             if b["failed"]:
@@ -411,11 +460,12 @@ def report(args):
     L.append("## Per preset, over the three trajectories: ATE RMSE [m] (mean), tracker statistics\n")
     L.append("Track errors are against the rendered ground truth (`bench/track_vs_truth.py`: the first "
              "observation back-projected with the rendered depth, projected along the true poses): the "
-             "frame-to-frame step error and the error a track has accumulated after 10 frames (medians), the "
+             "frame-to-frame step error and the error a track has accumulated after 10 and 20 frames (medians, p90 in "
+             "brackets; means over the runs), the "
              "step gain (1 = unbiased motion magnitude).\n")
     L.append("| preset | tracker | runs | ATE RMSE | mean RPE | features/frame | step error [px] | error after 10 "
-             "frames [px] (p90) | step gain | track ms/frame |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|")
+             "frames [px] (p90) | after 20 frames (p90) | step gain | track ms/frame |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|")
     for preset in args.presets:
         for t in args.trackers:
             rs = per_preset.get((preset, t), [])
@@ -426,6 +476,8 @@ def report(args):
                      f"{fmt(mean([x['step_error_median_px'] for x in tr]), '.3f')} | "
                      f"{fmt(mean([x['error_after_10_median_px'] for x in tr]), '.2f')} "
                      f"({fmt(mean([x['error_after_10_p90_px'] for x in tr]), '.2f')}) | "
+                     f"{fmt(mean([x.get('error_after_20_median_px') for x in tr]), '.2f')} "
+                     f"({fmt(mean([x.get('error_after_20_p90_px') for x in tr]), '.2f')}) | "
                      f"{fmt(mean([x['step_gain'] for x in tr]), '.3f')} | "
                      f"{fmt(mean([r['track_ms'] for r in rs]), '.0f')} |")
     L.append("")
@@ -452,7 +504,12 @@ def report(args):
                  "tracked after it within 1 px. `docs/frontend.md` reads these numbers.\n")
         L.append(real.strip() + "\n")
     L.append("Tracking images coloured by track length (the paper's Fig. 10-11; blue new, red 20 frames or more): "
-             "`roft_track SEQ --flow raft|klt [--refine on]` writes one per frame in `OUT/tracks/`.\n")
+             "`roft_track SEQ --flow raft|klt` (RAFT: the default tracker; `--refine off --rejector kdtree`: the paper's) writes one per frame in `OUT/tracks/`.\n")
+    if args.no_figures:
+        L.append("")
+        Path(args.report).write_text("\n".join(L) + "\n")
+        print(f"experiment: wrote {args.report} (no figures)")
+        return
     L.append("## Figures (seed 1)\n")
     for seq in args.sequences:
         for preset in args.presets:
@@ -487,6 +544,7 @@ def main():
     ap.add_argument("--report", default=str(ROOT / "docs" / "results.md"))
     ap.add_argument("--figures", default=str(ROOT / "docs" / "results"))
     ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--no-figures", action="store_true", help="write the report and runs.csv without the figures")
     ap.add_argument("--jobs", type=int, default=1, help="sequences run at the same time (each single-threaded)")
     ap.add_argument("--umavi", default="dark,lighting,textureless", help="UMA-VI presets ('' for none)")
     ap.add_argument("--umavi-duration", default="20")

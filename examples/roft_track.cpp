@@ -38,7 +38,8 @@ const char* kUsage =
     "  --flow raft|klt          flow backend: roft's CPU RAFT (default) or OpenCV's pyramidal KLT\n"
     "  --out DIR                output folder (default track_out): features.csv, tracks/*.png\n"
     "  --camera NAME            camera folder under mav0 (default cam0); calibration from its sensor.yaml\n"
-    "  --rejector R             kdtree (default with raft), fransac (default with klt), both, none\n"
+    "  --rejector R             both (KD-tree then F-RANSAC; default with raft, as roft_vio), kdtree (the paper's),\n"
+    "                           fransac (default with klt), none\n"
     "  --weights F              RAFT weights (default: the bundled RAFT-small, " ROFT_DEFAULT_WEIGHTS ")\n"
     "  --scale S                RAFT input scale in (0, 1] (default 0.5)\n"
     "  --iters N                RAFT refinement iterations per frame (default 6)\n"
@@ -46,8 +47,13 @@ const char* kUsage =
     "  --min-dist D             minimum feature distance, pixels (default 30)\n"
     "  --equalize on|off        CLAHE before tracking (default: on with klt, off with raft)\n"
     "  --fb on|off              KLT forward-backward check (default off)\n"
-    "  --refine on|off|drop     sub-pixel photometric refinement of the flow's points (RefinedFlow; default off);\n"
-    "                           drop: points whose refinement fails (not flat, in the image) are lost\n"
+    "  --refine R               sub-pixel photometric refinement of the flow's points: off; on (RefinedFlow,\n"
+    "                           frame to frame); drop (points whose refinement fails, not flat and in the image,\n"
+    "                           are lost); anchor (AnchoredFlow: also against the track's first patch);\n"
+    "                           anchor-drop (a point neither alignment accepts is lost). Default: anchor-drop\n"
+    "                           with raft (roft_vio's default tracker), off with klt; the paper's RAFT tracker:\n"
+    "                           --refine off --rejector kdtree\n"
+    "  --refine-smooth S        Gaussian pre-smoothing of the refinement's images, sigma in px (default 0)\n"
     "  --frames N               stop after N frames (default: all)\n"
     "  --no-images              do not write the tracking images\n"
     "  --threads N              OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
@@ -59,7 +65,9 @@ struct Args {
   int iters = 6, max_cnt = 150, frames = -1, threads = 0;
   double min_dist = 30;
   int equalize = -1;  // -1: by backend
-  bool fb = false, images = true, refine = false, refine_drop = false;
+  bool fb = false, images = true;
+  std::string refine;  // off, on, drop, anchor, anchor-drop; empty: by backend
+  double refine_smooth_px = 0;
 };
 
 const roft::examples::Cli cli("roft_track", kUsage);
@@ -102,9 +110,10 @@ Args parse(int argc, char** argv) {
     } else if (s == "--fb") {
       a.fb = cli.onoff(s, value());
     } else if (s == "--refine") {
-      const std::string v = value();
-      a.refine_drop = v == "drop";
-      a.refine = a.refine_drop || cli.onoff(s, v);
+      a.refine = cli.choice<std::string>(s, value(), {{"off", "off"}, {"on", "on"}, {"drop", "drop"}, {"anchor", "anchor"},
+                                                       {"anchor-drop", "anchor-drop"}});
+    } else if (s == "--refine-smooth") {
+      a.refine_smooth_px = cli.number<double>(s, value(), 0.0, 10.0, "a Gaussian sigma in px in [0, 10]");
     } else if (s == "--frames") {
       a.frames = cli.number<int>(s, value(), 1, 1 << 30, "an integer >= 1");
     } else if (s == "--no-images") {
@@ -119,7 +128,8 @@ Args parse(int argc, char** argv) {
   }
   if (pos.size() != 1) cli.usage_error("expected one dataset folder, got " + std::to_string(pos.size()) + " arguments");
   a.dataset = pos[0];
-  if (a.rejector.empty()) a.rejector = a.flow == "raft" ? "kdtree" : "fransac";
+  if (a.rejector.empty()) a.rejector = a.flow == "raft" ? "both" : "fransac";
+  if (a.refine.empty()) a.refine = a.flow == "raft" ? "anchor-drop" : "off";
   if (a.equalize < 0) a.equalize = a.flow == "klt";
   return a;
 }
@@ -143,6 +153,7 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
   roft::frontend::FeatureFrame prev;
   roft::frontend::TrackerStats lost{};  // summed over the frames
   roft::flow::RefineStats refine{};     // with --refine: the refinement's outcomes, summed
+  roft::flow::AnchorStats anchor{};     // with --refine anchor / anchor-drop: the anchor's, summed
   for (int k = 0; k < n; ++k) {
     const auto& e = stream.images[static_cast<std::size_t>(k)];
     const cv::Mat img = cv::imread(e.path, cv::IMREAD_GRAYSCALE);
@@ -165,6 +176,11 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
       refine.refined += rs.refined, refine.not_tracked += rs.not_tracked, refine.outside += rs.outside;
       refine.flat += rs.flat, refine.diverged += rs.diverged, refine.moved_too_far += rs.moved_too_far;
       refine.low_correlation += rs.low_correlation;
+    }
+    if constexpr (requires { tracker.flow().anchor_stats(); }) {
+      const roft::flow::AnchorStats& as = tracker.flow().anchor_stats();
+      anchor.anchored += as.anchored, anchor.reanchored += as.reanchored, anchor.started += as.started;
+      anchor.dropped += as.dropped, anchor.drop_vetoed += as.drop_vetoed;
     }
     for (const auto& o : f.features) track_len[o.id] = o.track_count;
     roft::examples::write_feature_rows(csv, e.t_ns, f);
@@ -192,6 +208,10 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
                 "diverged, %d moved too far, %d low correlation\n",
                 refine.refined, refine.refined ? refine.mean_correction_px / refine.refined : 0.0, refine.outside, refine.flat,
                 refine.diverged, refine.moved_too_far, refine.low_correlation);
+  if constexpr (requires { tracker.flow().anchor_stats(); })
+    std::printf("  anchor: %d corrected against their first patch, %d re-anchored, %d started; %d lost (no alignment "
+                "accepted them), %d kept by the veto\n",
+                anchor.anchored, anchor.reanchored, anchor.started, anchor.dropped, anchor.drop_vetoed);
 }
 
 template <class Camera, class Flow>
@@ -213,16 +233,25 @@ void with_rejector_on(Flow flow, const Camera& cam, const roft::io::CameraStream
   else go(NoRejection{});
 }
 
-/// With --refine on, the flow is wrapped in RefinedFlow (photometric sub-pixel refinement).
+/// With --refine, the flow is wrapped in RefinedFlow or AnchoredFlow (photometric sub-pixel refinement).
 template <class Camera, class Flow>
 void with_rejector(Flow flow, const Camera& cam, const roft::io::CameraStream& stream, const Args& a, const std::string& label) {
   roft::flow::RefineParams rp;
-  rp.drop_untrusted = a.refine_drop;
-  if (a.refine)
-    with_rejector_on(roft::flow::RefinedFlow<Flow>(std::move(flow), rp), cam, stream, a,
-                     label + (a.refine_drop ? ", refined (drop)" : ", refined"));
+  rp.drop_untrusted = a.refine == "drop" || a.refine == "anchor-drop";
+  rp.smooth_sigma_px = a.refine_smooth_px;
+  std::string l = label + (a.refine == "on" ? ", refined" : a.refine == "drop" ? ", refined (drop)"
+                           : a.refine == "anchor" ? ", refined, anchored" : a.refine == "anchor-drop" ? ", refined, anchored (drop)" : "");
+  if (a.refine != "off" && a.refine_smooth_px > 0) {
+    char b[48];
+    std::snprintf(b, sizeof b, ", smoothed %g px", a.refine_smooth_px);
+    l += b;
+  }
+  if (a.refine == "anchor" || a.refine == "anchor-drop")
+    with_rejector_on(roft::flow::AnchoredFlow<Flow>(std::move(flow), rp), cam, stream, a, l);
+  else if (a.refine != "off")
+    with_rejector_on(roft::flow::RefinedFlow<Flow>(std::move(flow), rp), cam, stream, a, l);
   else
-    with_rejector_on(std::move(flow), cam, stream, a, label);
+    with_rejector_on(std::move(flow), cam, stream, a, l);
 }
 
 template <class Camera>

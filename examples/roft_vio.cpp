@@ -81,7 +81,7 @@ namespace {
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
     "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor|anchor-drop]\n"
-    "                [--rejector kdtree|fransac|both] [--features]\n"
+    "                [--refine-smooth S] [--rejector kdtree|fransac|both] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
@@ -96,6 +96,8 @@ const char* kUsage =
     "                    drop: a point whose refinement fails (in the image, textured) is lost;\n"
     "                    anchor: also aligned against its track's first patch (flow::AnchoredFlow);\n"
     "                    anchor-drop (default): anchor, and a point neither alignment accepts is lost\n"
+    "  --refine-smooth S the refinement's Gaussian pre-smoothing of both images, sigma in px (default 0:\n"
+    "                    none; measured in docs/frontend.md section 7)\n"
     "  --rejector R      RAFT's outlier rejector: kdtree (the paper's), fransac (VINS-Mono's fundamental-\n"
     "                    matrix RANSAC at the config's F_threshold) or both (default: KD-tree, then F-RANSAC)\n"
     "                    (the paper's RAFT tracker: --refine off --rejector kdtree)\n"
@@ -115,6 +117,7 @@ struct Options {
   int iters = 6;
   std::string refine = "anchor-drop";  // off, on, drop, anchor or anchor-drop
   std::string rejector = "both";       // RAFT's: kdtree, fransac or both
+  double refine_smooth_px = flow::RefineParams{}.smooth_sigma_px;  // the refinement's Gaussian pre-smoothing
   bool features = false;
   estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
   bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
@@ -271,6 +274,8 @@ int main(int argc, char** argv) {
     else if (s == "--refine") {
       o.refine = cli.choice<std::string>(s, value(), {{"off", "off"}, {"on", "on"}, {"drop", "drop"}, {"anchor", "anchor"}, {"anchor-drop", "anchor-drop"}});
     }
+    else if (s == "--refine-smooth")
+      o.refine_smooth_px = cli.number<double>(s, value(), 0.0, 10.0, "a Gaussian sigma in px in [0, 10]");
     else if (s == "--rejector")
       o.rejector = cli.choice<std::string>(s, value(), {{"kdtree", "kdtree"}, {"fransac", "fransac"}, {"both", "both"}});
     else if (s == "--features") o.features = true;
@@ -290,12 +295,20 @@ int main(int argc, char** argv) {
     examples::print_warnings("roft_vio", warnings);
     const io::VinsConfig cfg = io::read_vins_config(o.config);
     const Camera cam = cfg.camera<Camera>();
+    std::string refine_label;
+    if (o.tracker == "raft" && o.refine != "off") {
+      refine_label = o.refine == "on" ? "refined" : o.refine == "drop" ? "refined, drop"
+                     : o.refine == "anchor" ? "refined, anchored" : "refined, anchored, drop";
+      if (o.refine_smooth_px > 0) {
+        char b[48];
+        std::snprintf(b, sizeof b, ", smoothed %g px", o.refine_smooth_px);
+        refine_label += b;
+      }
+      refine_label = " (" + refine_label + ")";
+    }
     std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s%s%s\n", ds.root.c_str(),
                 ds.cameras[0].images.size(), ds.imu.size(), ds.groundtruth.empty() ? "" : ", ground truth",
-                o.config.c_str(), o.tracker.c_str(), o.tracker != "raft" || o.refine == "off" ? ""
-                : o.refine == "on" ? " (refined)"
-                : o.refine == "drop" ? " (refined, drop)" : o.refine == "anchor" ? " (refined, anchored)"
-                : " (refined, anchored, drop)",
+                o.config.c_str(), o.tracker.c_str(), refine_label.c_str(),
                 o.tracker != "raft" ? "" : o.rejector == "kdtree" ? ", KD-tree rejector"
                 : o.rejector == "fransac" ? ", F-RANSAC rejector" : ", KD-tree + F-RANSAC rejectors");
     frontend::TrackerParams tp;
@@ -325,6 +338,7 @@ int main(int argc, char** argv) {
       using Raft = flow::RaftFlow<raft::RaftSmall>;
       flow::RefineParams rp;
       rp.drop_untrusted = o.refine == "drop" || o.refine == "anchor-drop";
+      rp.smooth_sigma_px = o.refine_smooth_px;
       frontend::FundamentalRansacParams fp;
       fp.threshold_px = cfg.F_threshold;
       // One tracker type per (flow, rejector) pair, composed at compile time.
@@ -377,6 +391,7 @@ int main(int argc, char** argv) {
       const double sim3_scale = eval::align(ev.ref, ev.est, sim3).transform.s;
       nlohmann::json j = {{"tracker", o.tracker},
                           {"refine", o.refine},
+                          {"refine_smooth_px", o.refine_smooth_px},
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},

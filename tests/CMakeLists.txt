@@ -134,7 +134,13 @@ if(TARGET roft_track)
   set_tests_properties(examples.roft_track.klt PROPERTIES PASS_REGULAR_EXPRESSION "40 frames, 1[45][0-9]\\.[0-9] tracks alive per frame")
   add_test(NAME examples.roft_track.raft
            COMMAND sh -c "rm -rf '${_tout}_raft' && $<TARGET_FILE:roft_track> '${_v101}' --flow raft --frames 6 --iters 3 --no-images --out '${_tout}_raft' && test $(wc -l < '${_tout}_raft/features.csv') -gt 800")
-  set_tests_properties(examples.roft_track.raft PROPERTIES PASS_REGULAR_EXPRESSION "raft-small scale 0.5, 3 iterations, rejector kdtree: 6 frames")
+  set_tests_properties(examples.roft_track.raft PROPERTIES PASS_REGULAR_EXPRESSION "raft-small scale 0.5, 3 iterations, refined, anchored \\(drop\\), rejector both: 6 frames.*anchor: [1-9][0-9]* corrected against their first patch")
+  # The paper's RAFT tracker, one flag set away.
+  add_test(NAME examples.roft_track.raft_paper
+           COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --flow raft --refine off --rejector kdtree --frames 3 --iters 2 --no-images --out '${_tout}_raft_paper'")
+  set_tests_properties(examples.roft_track.raft_paper PROPERTIES PASS_REGULAR_EXPRESSION "raft-small scale 0.5, 2 iterations, rejector kdtree: 3 frames")
+  roft_cli_error_test(examples.roft_track.bad_refine 2 "--refine expects off, on, drop, anchor or anchor-drop, got 'yes'"
+    "$<TARGET_FILE:roft_track> '${_v101}' --refine yes")
   # The excerpt's cam1/data.csv names 20 images that are missing: one warning line for the file, with the count.
   add_test(NAME examples.roft_track.warnings
            COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --flow klt --frames 2 --no-images --out '${_tout}_warn' 2>&1 | tee '${_tout}_warn.log' && echo warning_lines=$(grep -c 'warning:' '${_tout}_warn.log')")
@@ -260,6 +266,8 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --tracker orb")
   roft_cli_error_test(examples.roft_vio.bad_refine 2 "--refine expects off, on, drop, anchor or anchor-drop, got 'yes'"
     "$<TARGET_FILE:roft_vio> --refine yes")
+  roft_cli_error_test(examples.roft_vio.bad_refine_smooth 2 "--refine-smooth expects a Gaussian sigma in px in \\[0, 10\\], got '-1'"
+    "$<TARGET_FILE:roft_vio> --refine-smooth -1")
   roft_cli_error_test(examples.roft_vio.bad_rejector 2 "--rejector expects kdtree, fransac or both, got 'ransac'"
     "$<TARGET_FILE:roft_vio> --rejector ransac")
   roft_cli_error_test(examples.roft_vio.bad_reanchor 2 "--reanchor expects depth or point, got 'anchor'"

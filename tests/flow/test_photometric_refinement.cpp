@@ -133,3 +133,74 @@ TEST_SUITE("frontend") {
     CHECK(out[1] == Eigen::Vector2f(2.25f, 0.8f));
   }
 }
+
+TEST_SUITE("frontend") {
+  // Pre-smoothing (RefineParams::smooth_sigma_px): a Gaussian blur commutes with a shift, so on clean
+  // images the refined shift keeps the 0.03 px bound; on a dim, noisy pair (a quarter of the contrast,
+  // σ = 6 DN of white noise: the `dark` variant's noise at its ~31 DN of signal) it lowers the error
+  // (averaged over 60 points, fixed seed; the blur cuts the noise's variance about 12x at σ = 1 while
+  // a texture of 8-11 px periods keeps 60-80 % of its amplitude).
+  TEST_CASE("smooth_sigma_px keeps clean shifts exact and makes noisy ones more precise") {
+    const Eigen::Vector2d truth(2.37, -1.62);
+    RefineParams smooth;
+    smooth.smooth_sigma_px = 1.0;
+    SUBCASE("clean") {
+      const RefineImage prev(render(0, 0), 1.0), next(render(truth.x(), truth.y(), 1.6, -40.0), 1.0);
+      for (const Eigen::Vector2d& p : {Eigen::Vector2d(40.3, 50.8), Eigen::Vector2d(80, 60), Eigen::Vector2d(111.6, 70.2)}) {
+        CAPTURE(p.transpose());
+        const RefineResult r = refine_point(prev, next, p, truth + Eigen::Vector2d(0.6, -0.5), smooth);
+        REQUIRE(r.outcome == RefineOutcome::refined);
+        CHECK((r.d - truth).norm() < 0.03);
+      }
+    }
+    SUBCASE("dim and noisy") {
+      // A corner-rich texture (periods 8-11 px in both directions: an 11x11 patch is well conditioned;
+      // the smooth texture above is nearly a ramp within a patch, where noise moves the aperture).
+      auto corners = [](double x, double y) {
+        return 128 + 40 * std::sin(0.7 * x + 0.3 * y) + 40 * std::cos(0.35 * x - 0.75 * y) +
+               25 * std::sin(0.55 * x) * std::cos(0.6 * y);
+      };
+      cv::RNG rng(7);
+      auto noisy = [&](double sx, double sy) {
+        cv::Mat f(120, 160, CV_32F), n(120, 160, CV_32F);
+        for (int y = 0; y < 120; ++y)
+          for (int x = 0; x < 160; ++x) f.at<float>(y, x) = static_cast<float>(0.25 * corners(x - sx, y - sy));
+        rng.fill(n, cv::RNG::NORMAL, 0.0, 6.0);
+        cv::Mat out;
+        cv::Mat(f + n).convertTo(out, CV_8U);  // saturating
+        return out;
+      };
+      const cv::Mat a = noisy(0, 0), b = noisy(truth.x(), truth.y());
+      const RefineImage raw_a(a), raw_b(b), sm_a(a, 1.0), sm_b(b, 1.0);
+      RefineParams loose;  // every converged alignment counts: the comparison is of precision, not of gates
+      loose.min_ncc = -1;
+      loose.min_eigenvalue = 0;
+      loose.max_correction_px = 3;
+      RefineParams loose_smooth = loose;
+      loose_smooth.smooth_sigma_px = 1.0;
+      double err_raw = 0, err_smooth = 0;
+      int n_raw = 0, n_smooth = 0, pass_raw = 0, pass_smooth = 0;
+      for (int j = 0; j < 6; ++j)
+        for (int i = 0; i < 10; ++i) {
+          const Eigen::Vector2d p(20 + 12 * i, 20 + 14 * j), d0 = truth + Eigen::Vector2d(0.5, 0.4);
+          const RefineResult r0 = refine_point(raw_a, raw_b, p, d0, loose), r1 = refine_point(sm_a, sm_b, p, d0, loose_smooth);
+          if (r0.outcome == RefineOutcome::refined) err_raw += (r0.d - truth).norm(), ++n_raw;
+          if (r1.outcome == RefineOutcome::refined) err_smooth += (r1.d - truth).norm(), ++n_smooth;
+          pass_raw += r0.ncc >= RefineParams{}.min_ncc;
+          pass_smooth += r1.ncc >= RefineParams{}.min_ncc;
+        }
+      MESSAGE("converged: raw " << n_raw << " of 60, mean error " << err_raw / std::max(n_raw, 1) << " px, "
+                                << pass_raw << " pass the NCC gate; smoothed " << n_smooth << ", "
+                                << err_smooth / std::max(n_smooth, 1) << " px, " << pass_smooth);
+      // Measured: 60 and 60 converge, 0.205 -> 0.165 px; the bound leaves half the gain as margin.
+      REQUIRE(n_raw > 0);
+      CHECK(n_smooth >= n_raw);
+      CHECK(err_smooth / n_smooth < 0.9 * err_raw / n_raw);
+      CHECK(pass_smooth > pass_raw);  // the noise lowers the raw patches' correlation: the gate drops them
+    }
+    SUBCASE("a negative or non-finite sigma is an error naming the parameter") {
+      CHECK_THROWS_WITH(RefineImage(render(0, 0), -1.0), doctest::Contains("smooth_sigma_px"));
+      CHECK_THROWS_WITH(RefineImage(render(0, 0), std::nan("")), doctest::Contains("smooth_sigma_px"));
+    }
+  }
+}

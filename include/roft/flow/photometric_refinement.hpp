@@ -52,6 +52,8 @@ struct RefineParams {
   /// Report a point whose refinement diverged, moved too far or correlates poorly as lost (ok = 0)
   /// instead of keeping Base's estimate; flat and out-of-image points keep Base's estimate either way.
   bool drop_untrusted = false;
+  /// Gaussian pre-smoothing of both images before intensities and gradients are taken (px; 0 = none).
+  double smooth_sigma_px = 0;
 };
 
 /// Why a point's refinement was or was not used (counted per frame in RefineStats).
@@ -90,10 +92,17 @@ struct RefineStats {
 struct RefineImage {
   cv::Mat intensity, grad_x, grad_y;
   RefineImage() = default;
-  explicit RefineImage(const cv::Mat& gray8) {
+  /// smooth_sigma_px > 0: the intensities are Gaussian-smoothed first (kernel 2 ceil(3 sigma) + 1, replicated border).
+  explicit RefineImage(const cv::Mat& gray8, double smooth_sigma_px = 0) {
     require(!gray8.empty() && gray8.type() == CV_8UC1,
             "RefineImage: expected a non-empty 8-bit single-channel image, got type " + std::to_string(gray8.type()));
+    require(smooth_sigma_px >= 0 && std::isfinite(smooth_sigma_px),
+            "RefineImage: smooth_sigma_px must be finite and >= 0, got " + std::to_string(smooth_sigma_px));
     gray8.convertTo(intensity, CV_32F);
+    if (smooth_sigma_px > 0) {
+      const int k = 2 * static_cast<int>(std::ceil(3 * smooth_sigma_px)) + 1;
+      cv::GaussianBlur(intensity, intensity, cv::Size(k, k), smooth_sigma_px, smooth_sigma_px, cv::BORDER_REPLICATE);
+    }
     const cv::Mat k = (cv::Mat_<float>(1, 3) << -0.5f, 0.0f, 0.5f);
     cv::filter2D(intensity, grad_x, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
     cv::filter2D(intensity, grad_y, CV_32F, k.t(), cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
@@ -259,14 +268,14 @@ class RefinedFlow {
 
   void reset(const cv::Mat& first) {
     base_.reset(first);
-    prev_ = RefineImage(first);
+    prev_ = RefineImage(first, params_.smooth_sigma_px);
   }
 
   void track(const cv::Mat& next, std::span<const Eigen::Vector2f> queries, std::span<Eigen::Vector2f> flow,
              std::span<std::uint8_t> ok) {
     require(!prev_.intensity.empty(), "RefinedFlow: track() before reset()");
     base_.track(next, queries, flow, ok);
-    RefineImage cur(next);
+    RefineImage cur(next, params_.smooth_sigma_px);
     stats_ = {};
     outcomes_.assign(queries.size(), RefineOutcome::not_tracked);
     double moved = 0;
