@@ -204,8 +204,8 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
               lost.lost_by_flow, lost.left_image, lost.not_undistorted, lost.rejected, lost.too_close, lost.outside_mask,
               lost.detected);
   if constexpr (requires { tracker.flow().last_stats(); })
-    std::printf("  refinement: %d refined (mean correction %.3f px), kept the flow's estimate for %d outside, %d flat, %d "
-                "diverged, %d moved too far, %d low correlation\n",
+    std::printf("  refinement (frame to frame): %d refined (mean correction %.3f px); not refined: %d outside, %d flat "
+                "(the flow's estimate kept), %d diverged, %d moved too far, %d low correlation (kept, or lost with drop)\n",
                 refine.refined, refine.refined ? refine.mean_correction_px / refine.refined : 0.0, refine.outside, refine.flat,
                 refine.diverged, refine.moved_too_far, refine.low_correlation);
   if constexpr (requires { tracker.flow().anchor_stats(); })

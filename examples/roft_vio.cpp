@@ -3,7 +3,7 @@
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
 //            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine off|on|drop|anchor|anchor-drop]
-//            [--rejector kdtree|fransac|both] [--features] [--reanchor depth|point] [--init-frames window|all]
+//            [--refine-smooth S] [--rejector kdtree|fransac|both] [--features] [--reanchor depth|point] [--init-frames window|all]
 //            [--replay FEATURES_CSV]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
@@ -391,7 +391,7 @@ int main(int argc, char** argv) {
       const double sim3_scale = eval::align(ev.ref, ev.est, sim3).transform.s;
       nlohmann::json j = {{"tracker", o.tracker},
                           {"refine", o.refine},
-                          {"refine_smooth_px", o.refine_smooth_px},
+                          {"refine_smooth_px", o.tracker == "raft" && o.refine != "off" && o.replay.empty() ? o.refine_smooth_px : 0.0},
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},

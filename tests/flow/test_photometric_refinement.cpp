@@ -139,7 +139,7 @@ TEST_SUITE("frontend") {
   // images the refined shift keeps the 0.03 px bound; on a dim, noisy pair (a quarter of the contrast,
   // σ = 6 DN of white noise: the `dark` variant's noise at its ~31 DN of signal) it lowers the error
   // (averaged over 60 points, fixed seed; the blur cuts the noise's variance about 12x at σ = 1 while
-  // a texture of 8-11 px periods keeps 60-80 % of its amplitude).
+  // a texture of ~8 px periods keeps 70-75 % of its amplitude).
   TEST_CASE("smooth_sigma_px keeps clean shifts exact and makes noisy ones more precise") {
     const Eigen::Vector2d truth(2.37, -1.62);
     RefineParams smooth;
@@ -154,7 +154,7 @@ TEST_SUITE("frontend") {
       }
     }
     SUBCASE("dim and noisy") {
-      // A corner-rich texture (periods 8-11 px in both directions: an 11x11 patch is well conditioned;
+      // A corner-rich texture (waves of 7.6-8.3 px periods in several directions: an 11x11 patch is well conditioned;
       // the smooth texture above is nearly a ramp within a patch, where noise moves the aperture).
       auto corners = [](double x, double y) {
         return 128 + 40 * std::sin(0.7 * x + 0.3 * y) + 40 * std::cos(0.35 * x - 0.75 * y) +
@@ -198,9 +198,34 @@ TEST_SUITE("frontend") {
       CHECK(err_smooth / n_smooth < 0.9 * err_raw / n_raw);
       CHECK(pass_smooth > pass_raw);  // the noise lowers the raw patches' correlation: the gate drops them
     }
-    SUBCASE("a negative or non-finite sigma is an error naming the parameter") {
+    SUBCASE("RefinedFlow prepares its images with the sigma: its result is refine_point's on smoothed images") {
+      FixedFlow base;
+      base.d = {1.0f, 1.0f};  // the true step is (1.25, 0.8)
+      RefinedFlow<FixedFlow> plain(base), smoothed(base, smooth);
+      plain.reset(render(0, 0));
+      smoothed.reset(render(0, 0));
+      const std::vector<Eigen::Vector2f> q{{40, 40}, {90, 70}};
+      std::vector<Eigen::Vector2f> out_plain(2), out_smooth(2);
+      std::vector<std::uint8_t> ok(2);
+      const cv::Mat next = render(1.25, 0.8, 1.3, -10.0);
+      plain.track(next, q, out_plain, ok);
+      smoothed.track(next, q, out_smooth, ok);
+      const RefineImage a(render(0, 0), 1.0), b(next, 1.0);
+      for (std::size_t i = 0; i < q.size(); ++i) {
+        const RefineResult r = refine_point(a, b, q[i].cast<double>(), {1.0, 1.0}, smooth);
+        REQUIRE(r.outcome == RefineOutcome::refined);
+        CHECK(out_smooth[i] == r.d.cast<float>());
+        CHECK(out_smooth[i] != out_plain[i]);  // the sigma reached the images
+        CHECK((out_smooth[i] - Eigen::Vector2f(1.25f, 0.8f)).norm() < 0.03f);
+      }
+    }
+    SUBCASE("a negative, huge or non-finite sigma is an error naming the parameter") {
       CHECK_THROWS_WITH(RefineImage(render(0, 0), -1.0), doctest::Contains("smooth_sigma_px"));
+      CHECK_THROWS_WITH(RefineImage(render(0, 0), 1e12), doctest::Contains("smooth_sigma_px"));
       CHECK_THROWS_WITH(RefineImage(render(0, 0), std::nan("")), doctest::Contains("smooth_sigma_px"));
+      RefineParams bad;
+      bad.smooth_sigma_px = -0.5;
+      CHECK_THROWS_WITH(RefinedFlow<FixedFlow>(FixedFlow{}, bad), doctest::Contains("smooth_sigma_px"));
     }
   }
 }

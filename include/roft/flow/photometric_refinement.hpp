@@ -52,7 +52,9 @@ struct RefineParams {
   /// Report a point whose refinement diverged, moved too far or correlates poorly as lost (ok = 0)
   /// instead of keeping Base's estimate; flat and out-of-image points keep Base's estimate either way.
   bool drop_untrusted = false;
-  /// Gaussian pre-smoothing of both images before intensities and gradients are taken (px; 0 = none).
+  /// RefinedFlow / AnchoredFlow: the sigma (px, 0 = none, at most 50) of a Gaussian pre-smoothing of
+  /// the images they prepare (RefineImage(img, sigma)); refine_point and align_template take the
+  /// images as given.
   double smooth_sigma_px = 0;
 };
 
@@ -96,8 +98,8 @@ struct RefineImage {
   explicit RefineImage(const cv::Mat& gray8, double smooth_sigma_px = 0) {
     require(!gray8.empty() && gray8.type() == CV_8UC1,
             "RefineImage: expected a non-empty 8-bit single-channel image, got type " + std::to_string(gray8.type()));
-    require(smooth_sigma_px >= 0 && std::isfinite(smooth_sigma_px),
-            "RefineImage: smooth_sigma_px must be finite and >= 0, got " + std::to_string(smooth_sigma_px));
+    require(smooth_sigma_px >= 0 && smooth_sigma_px <= 50,
+            "RefineImage: smooth_sigma_px must be in [0, 50] px, got " + std::to_string(smooth_sigma_px));
     gray8.convertTo(intensity, CV_32F);
     if (smooth_sigma_px > 0) {
       const int k = 2 * static_cast<int>(std::ceil(3 * smooth_sigma_px)) + 1;
@@ -264,6 +266,8 @@ class RefinedFlow {
   explicit RefinedFlow(Base base, const RefineParams& params = {}) : base_(std::move(base)), params_(params) {
     require(params.half_window >= 1 && params.max_iterations >= 1 && params.max_correction_px > 0,
             "RefinedFlow: half_window and max_iterations must be >= 1 and max_correction_px > 0");
+    require(params.smooth_sigma_px >= 0 && params.smooth_sigma_px <= 50,
+            "RefinedFlow: smooth_sigma_px must be in [0, 50] px, got " + std::to_string(params.smooth_sigma_px));
   }
 
   void reset(const cv::Mat& first) {
