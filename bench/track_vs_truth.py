@@ -10,7 +10,9 @@ mav0/state_groundtruth_estimate0); each FEATURES_CSV is roft_track's (or roft_vi
 observation's pixel back-projected with the rendered depth (tracks starting on a depth edge, where
 the four neighbouring depths differ by > 2 %, are skipped); it is projected into every later frame
 of the track with the ground-truth pose T_w_c = T_w_b(t) T_b_c and the cam0 radtan model of
-cam0/sensor.yaml. Reported per file:
+cam0/sensor.yaml; a track is scored until the true point leaves the image (a tracker still reporting
+it then follows something else: counted as scored_until_out_of_view; without this stop a point passing
+near the camera plane projected to 1.9e5 px and set one run's gain to 0.000). Reported per file:
 
   * track error after n frames (n = 1, 2, 5, 10, 20): median and 90th percentile of |uv - π(T_c_w P)|
     in pixels (the drift a feature accumulates, which the estimator sees as reprojection error);
@@ -44,6 +46,7 @@ class Radtan:
         self.k1, self.k2, self.p1, self.p2 = read_yaml_numbers(sensor_yaml, "distortion_coefficients:")
         T = np.array(read_yaml_numbers(sensor_yaml, "data:")).reshape(4, 4)
         self.T_b_c = T
+        self.width, self.height = read_yaml_numbers(sensor_yaml, "resolution:")
 
     def distort(self, x, y):
         r2 = x * x + y * y
@@ -131,7 +134,7 @@ def evaluate(seq_dir, features_csv):
     ages = [1, 2, 5, 10, 20]
     err_at = {a: [] for a in ages}
     step_err, d_dot_g, g_dot_g, step_signed = [], 0.0, 0.0, []
-    used, skipped = 0, 0
+    used, skipped, outlived = 0, 0, 0
     for obs in tracks.values():
         obs.sort()
         t0, u0, v0 = obs[0]
@@ -154,6 +157,9 @@ def evaluate(seq_dir, features_csv):
             if P_c[2] <= 0:
                 break
             true = cam.project(P_c[:3])
+            if not (0 <= true[0] <= cam.width - 1 and 0 <= true[1] <= cam.height - 1):
+                outlived += 1  # the true point has left the view: what the tracker follows now is not it
+                break
             est = np.array([u, v])
             if age in err_at:
                 err_at[age].append(np.linalg.norm(est - true))
@@ -164,6 +170,7 @@ def evaluate(seq_dir, features_csv):
             g_dot_g += float(g @ g)
             prev_est, prev_true = est, true
     out = {"file": str(features_csv), "tracks": used, "skipped_on_depth_edges": skipped,
+           "scored_until_out_of_view": outlived,
            "steps": len(step_err),
            "step_error_median_px": float(np.median(step_err)) if step_err else None,
            "step_gain": d_dot_g / g_dot_g if g_dot_g > 0 else None,

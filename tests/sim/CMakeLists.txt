@@ -41,11 +41,11 @@ if(TARGET roft_simulate AND TARGET roft_track)
     set(_tvpy ${PROJECT_SOURCE_DIR}/bench/track_vs_truth.py)
     set(_tvgt ${CMAKE_CURRENT_SOURCE_DIR}/data/estimator/MH_05_gt_61s_40hz.csv)
     add_test(NAME bench.track_vs_truth
-             COMMAND sh -c "rm -rf '${_tv}' && $<TARGET_FILE:roft_simulate> --preset normal --trajectory '${_tvgt}' --start 12 --duration 1 --seed 3 --noise off --depth on --out '${_tv}/seq' > /dev/null && $<TARGET_FILE:roft_track> '${_tv}/seq' --flow klt --no-images --out '${_tv}/klt' > /dev/null && $<TARGET_FILE:roft_track> '${_tv}/seq' --flow raft --refine on --iters 4 --no-images --out '${_tv}/raft' && ${ROFT_PYTHON} '${_tvpy}' '${_tv}/seq' '${_tv}/klt/features.csv' '${_tv}/raft/features.csv' --max-step-error 0.1")
+             COMMAND sh -c "rm -rf '${_tv}' && $<TARGET_FILE:roft_simulate> --preset normal --trajectory '${_tvgt}' --start 12 --duration 1 --seed 3 --noise off --depth on --out '${_tv}/seq' > /dev/null && $<TARGET_FILE:roft_track> '${_tv}/seq' --flow klt --no-images --out '${_tv}/klt' > /dev/null && $<TARGET_FILE:roft_track> '${_tv}/seq' --flow raft --refine on --rejector kdtree --iters 4 --no-images --out '${_tv}/raft' && ${ROFT_PYTHON} '${_tvpy}' '${_tv}/seq' '${_tv}/klt/features.csv' '${_tv}/raft/features.csv' --max-step-error 0.1")
     set_tests_properties(bench.track_vs_truth PROPERTIES PASS_REGULAR_EXPRESSION "refined, rejector kdtree: 21 frames.*raft/features.csv: [0-9]+ tracks"
                          FIXTURES_SETUP track_vs_truth_seq)
     add_test(NAME bench.track_vs_truth.unrefined_raft
-             COMMAND sh -c "$<TARGET_FILE:roft_track> '${_tv}/seq' --flow raft --iters 4 --no-images --out '${_tv}/raft_plain' > /dev/null && ${ROFT_PYTHON} '${_tvpy}' '${_tv}/seq' '${_tv}/raft_plain/features.csv' --max-step-error 0.1; echo rc=$?")
+             COMMAND sh -c "$<TARGET_FILE:roft_track> '${_tv}/seq' --flow raft --refine off --rejector kdtree --iters 4 --no-images --out '${_tv}/raft_plain' > /dev/null && ${ROFT_PYTHON} '${_tvpy}' '${_tv}/seq' '${_tv}/raft_plain/features.csv' --max-step-error 0.1; echo rc=$?")
     set_tests_properties(bench.track_vs_truth.unrefined_raft PROPERTIES PASS_REGULAR_EXPRESSION "median step error above 0.1 px.*raft_plain/features.csv.*rc=1"
                          FIXTURES_REQUIRED track_vs_truth_seq)
     add_test(NAME bench.track_vs_truth.bad_header
