@@ -79,6 +79,15 @@ void BM_RefineImage(benchmark::State& state) {
 }
 BENCHMARK(BM_RefineImage)->Unit(benchmark::kMillisecond);
 
+/// The per-frame noise estimate of RefineParams::estimate_noise (one per new image).
+void BM_EstimateNoise(benchmark::State& state) {
+  const Pair& p = pair();
+  double sigma = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(sigma = roft::flow::estimate_noise_dn(p.b));
+  state.counters["noise_dn"] = sigma;
+}
+BENCHMARK(BM_EstimateNoise)->Unit(benchmark::kMillisecond);
+
 void BM_RefinedFlowOverhead150(benchmark::State& state) {
   const Pair& p = pair();
   const roft::flow::RefineImage prev(p.a);
@@ -107,10 +116,12 @@ struct OffsetFlow {
   }
 };
 
+/// Arg: 0 the absolute gates (the default), 1 the noise-relative ones (estimate_noise).
 void BM_AnchoredFlowOverhead150(benchmark::State& state) {
   const Pair& p = pair();
   roft::flow::RefineParams rp;
   rp.drop_untrusted = true;
+  rp.estimate_noise = state.range(0) == 1;
   std::vector<Eigen::Vector2f> flow(p.points.size()), q2(p.points.size());
   std::vector<std::uint8_t> ok(p.points.size());
   int anchored = 0;
@@ -128,7 +139,7 @@ void BM_AnchoredFlowOverhead150(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(p.points.size());
   state.counters["anchored"] = anchored;
 }
-BENCHMARK(BM_AnchoredFlowOverhead150)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AnchoredFlowOverhead150)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 struct Correspondences {
   std::vector<Eigen::Vector2f> prev_px, cur_px;

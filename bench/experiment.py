@@ -48,10 +48,12 @@ TRACKERS = {
     "raft-paper": ["--tracker", "raft", "--refine", "off", "--rejector", "kdtree"],
     "raft-refined": ["--tracker", "raft", "--refine", "on", "--rejector", "kdtree"],
     "raft-smooth": ["--tracker", "raft", "--refine-smooth", "1"],  # the default, refinement on sigma 1 px smoothed images
+    "raft-noise": ["--tracker", "raft", "--refine-noise", "on"],  # the default with noise-relative refinement gates
     "klt": ["--tracker", "klt"],
 }
 LABELS = {"raft": "RAFT (roft)", "raft-paper": "RAFT (paper)", "raft-refined": "RAFT refined",
-          "raft-smooth": "RAFT (roft), smoothed", "klt": "KLT"}
+          "raft-smooth": "RAFT (roft), smoothed",
+          "raft-noise": "RAFT (roft), noise gates", "klt": "KLT"}
 
 
 def sh(cmd, log):

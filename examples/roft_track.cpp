@@ -22,6 +22,7 @@
 #include "common/cli.hpp"
 #include "common/features_csv.hpp"
 #include "common/progress.hpp"
+#include "common/refine_options.hpp"
 #include "common/warnings.hpp"
 #include "roft/camera/calibration_yaml.hpp"
 #include "roft/frontend.hpp"
@@ -47,13 +48,8 @@ const char* kUsage =
     "  --min-dist D             minimum feature distance, pixels (default 30)\n"
     "  --equalize on|off        CLAHE before tracking (default: on with klt, off with raft)\n"
     "  --fb on|off              KLT forward-backward check (default off)\n"
-    "  --refine R               sub-pixel photometric refinement of the flow's points: off; on (RefinedFlow,\n"
-    "                           frame to frame); drop (points whose refinement fails, not flat and in the image,\n"
-    "                           are lost); anchor (AnchoredFlow: also against the track's first patch);\n"
-    "                           anchor-drop (a point neither alignment accepts is lost). Default: anchor-drop\n"
-    "                           with raft (roft_vio's default tracker), off with klt; the paper's RAFT tracker:\n"
-    "                           --refine off --rejector kdtree\n"
-    "  --refine-smooth S        Gaussian pre-smoothing of the refinement's images, sigma in px (default 0)\n"
+    "The refinement of the flow's points (default: anchor-drop with raft, off with klt; docs/frontend.md):\n"
+    ROFT_REFINE_USAGE
     "  --frames N               stop after N frames (default: all)\n"
     "  --no-images              do not write the tracking images\n"
     "  --threads N              OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
@@ -66,8 +62,8 @@ struct Args {
   double min_dist = 30;
   int equalize = -1;  // -1: by backend
   bool fb = false, images = true;
-  std::string refine;  // off, on, drop, anchor, anchor-drop; empty: by backend
-  double refine_smooth_px = 0;
+  roft::examples::RefineOptions refine;  // --refine, --refine-*
+  bool refine_given = false;             // --refine given (else: by backend)
 };
 
 const roft::examples::Cli cli("roft_track", kUsage);
@@ -109,11 +105,8 @@ Args parse(int argc, char** argv) {
       a.equalize = cli.onoff(s, value());
     } else if (s == "--fb") {
       a.fb = cli.onoff(s, value());
-    } else if (s == "--refine") {
-      a.refine = cli.choice<std::string>(s, value(), {{"off", "off"}, {"on", "on"}, {"drop", "drop"}, {"anchor", "anchor"},
-                                                       {"anchor-drop", "anchor-drop"}});
-    } else if (s == "--refine-smooth") {
-      a.refine_smooth_px = cli.number<double>(s, value(), 0.0, 10.0, "a Gaussian sigma in px in [0, 10]");
+    } else if (a.refine.parse(cli, s, value)) {
+      a.refine_given = a.refine_given || s == "--refine";
     } else if (s == "--frames") {
       a.frames = cli.number<int>(s, value(), 1, 1 << 30, "an integer >= 1");
     } else if (s == "--no-images") {
@@ -129,7 +122,7 @@ Args parse(int argc, char** argv) {
   if (pos.size() != 1) cli.usage_error("expected one dataset folder, got " + std::to_string(pos.size()) + " arguments");
   a.dataset = pos[0];
   if (a.rejector.empty()) a.rejector = a.flow == "raft" ? "both" : "fransac";
-  if (a.refine.empty()) a.refine = a.flow == "raft" ? "anchor-drop" : "off";
+  if (!a.refine_given) a.refine.mode = a.flow == "raft" ? "anchor-drop" : "off";
   if (a.equalize < 0) a.equalize = a.flow == "klt";
   return a;
 }
@@ -236,22 +229,8 @@ void with_rejector_on(Flow flow, const Camera& cam, const roft::io::CameraStream
 /// With --refine, the flow is wrapped in RefinedFlow or AnchoredFlow (photometric sub-pixel refinement).
 template <class Camera, class Flow>
 void with_rejector(Flow flow, const Camera& cam, const roft::io::CameraStream& stream, const Args& a, const std::string& label) {
-  roft::flow::RefineParams rp;
-  rp.drop_untrusted = a.refine == "drop" || a.refine == "anchor-drop";
-  rp.smooth_sigma_px = a.refine_smooth_px;
-  std::string l = label + (a.refine == "on" ? ", refined" : a.refine == "drop" ? ", refined (drop)"
-                           : a.refine == "anchor" ? ", refined, anchored" : a.refine == "anchor-drop" ? ", refined, anchored (drop)" : "");
-  if (a.refine != "off" && a.refine_smooth_px > 0) {
-    char b[48];
-    std::snprintf(b, sizeof b, ", smoothed %g px", a.refine_smooth_px);
-    l += b;
-  }
-  if (a.refine == "anchor" || a.refine == "anchor-drop")
-    with_rejector_on(roft::flow::AnchoredFlow<Flow>(std::move(flow), rp), cam, stream, a, l);
-  else if (a.refine != "off")
-    with_rejector_on(roft::flow::RefinedFlow<Flow>(std::move(flow), rp), cam, stream, a, l);
-  else
-    with_rejector_on(std::move(flow), cam, stream, a, l);
+  const std::string l = label + (a.refine.refines() ? ", " + a.refine.label() : "");
+  a.refine.with_flow(std::move(flow), [&](auto wrapped) { with_rejector_on(std::move(wrapped), cam, stream, a, l); });
 }
 
 template <class Camera>

@@ -3,7 +3,8 @@
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
 //            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine off|on|drop|anchor|anchor-drop]
-//            [--refine-smooth S] [--rejector kdtree|fransac|both] [--features] [--reanchor depth|point] [--init-frames window|all]
+//            [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F]
+//            [--rejector kdtree|fransac|both] [--features] [--reanchor depth|point] [--init-frames window|all]
 //            [--replay FEATURES_CSV]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
@@ -62,6 +63,7 @@
 #include "common/features_csv.hpp"
 #include "common/logging.hpp"
 #include "common/progress.hpp"
+#include "common/refine_options.hpp"
 #include "common/warnings.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/eval/evaluate.hpp"
@@ -81,7 +83,8 @@ namespace {
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
     "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor|anchor-drop]\n"
-    "                [--refine-smooth S] [--rejector kdtree|fransac|both] [--features]\n"
+    "                [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F]\n"
+    "                [--rejector kdtree|fransac|both] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
@@ -91,13 +94,8 @@ const char* kUsage =
     "  --frames N        only the first N images\n"
     "  --publish-hz HZ   frames per second given to the estimator (default: the config's freq; 0: all)\n"
     "  --scale S, --iters N, --weights FILE   RAFT: input scale (0.5), GRU iterations (6), checkpoint\n"
-    "  --refine R        RAFT: off (the paper's), or refine each point on the full-resolution images:\n"
-    "                    on: frame to frame (flow::RefinedFlow);\n"
-    "                    drop: a point whose refinement fails (in the image, textured) is lost;\n"
-    "                    anchor: also aligned against its track's first patch (flow::AnchoredFlow);\n"
-    "                    anchor-drop (default): anchor, and a point neither alignment accepts is lost\n"
-    "  --refine-smooth S the refinement's Gaussian pre-smoothing of both images, sigma in px (default 0:\n"
-    "                    none; measured in docs/frontend.md section 7)\n"
+    "RAFT's refinement (docs/frontend.md; roft's addition to the paper's tracker):\n"
+    ROFT_REFINE_USAGE
     "  --rejector R      RAFT's outlier rejector: kdtree (the paper's), fransac (VINS-Mono's fundamental-\n"
     "                    matrix RANSAC at the config's F_threshold) or both (default: KD-tree, then F-RANSAC)\n"
     "                    (the paper's RAFT tracker: --refine off --rejector kdtree)\n"
@@ -115,9 +113,8 @@ struct Options {
   double publish_hz = -1;  // < 0: the config's freq
   float scale = 0.5f;
   int iters = 6;
-  std::string refine = "anchor-drop";  // off, on, drop, anchor or anchor-drop
+  examples::RefineOptions refine;      // RAFT's refinement (--refine, --refine-*)
   std::string rejector = "both";       // RAFT's: kdtree, fransac or both
-  double refine_smooth_px = flow::RefineParams{}.smooth_sigma_px;  // the refinement's Gaussian pre-smoothing
   bool features = false;
   estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
   bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
@@ -271,11 +268,7 @@ int main(int argc, char** argv) {
     else if (s == "--scale") o.scale = cli.number<float>(s, value(), 0.05f, 4.0f, "a scale in [0.05, 4]");
     else if (s == "--iters") o.iters = cli.integer(s, value(), 1);
     else if (s == "--weights") o.weights = value();
-    else if (s == "--refine") {
-      o.refine = cli.choice<std::string>(s, value(), {{"off", "off"}, {"on", "on"}, {"drop", "drop"}, {"anchor", "anchor"}, {"anchor-drop", "anchor-drop"}});
-    }
-    else if (s == "--refine-smooth")
-      o.refine_smooth_px = cli.number<double>(s, value(), 0.0, 10.0, "a Gaussian sigma in px in [0, 10]");
+    else if (o.refine.parse(cli, s, value)) {}
     else if (s == "--rejector")
       o.rejector = cli.choice<std::string>(s, value(), {{"kdtree", "kdtree"}, {"fransac", "fransac"}, {"both", "both"}});
     else if (s == "--features") o.features = true;
@@ -286,7 +279,7 @@ int main(int argc, char** argv) {
     else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
   }
-  if (!o.replay.empty()) o.tracker = "replay", o.refine = "off";
+  if (!o.replay.empty()) o.tracker = "replay", o.refine.mode = "off";
   try {
     io::ReadPolicy policy;
     std::vector<std::string> warnings;
@@ -295,17 +288,7 @@ int main(int argc, char** argv) {
     examples::print_warnings("roft_vio", warnings);
     const io::VinsConfig cfg = io::read_vins_config(o.config);
     const Camera cam = cfg.camera<Camera>();
-    std::string refine_label;
-    if (o.tracker == "raft" && o.refine != "off") {
-      refine_label = o.refine == "on" ? "refined" : o.refine == "drop" ? "refined, drop"
-                     : o.refine == "anchor" ? "refined, anchored" : "refined, anchored, drop";
-      if (o.refine_smooth_px > 0) {
-        char b[48];
-        std::snprintf(b, sizeof b, ", smoothed %g px", o.refine_smooth_px);
-        refine_label += b;
-      }
-      refine_label = " (" + refine_label + ")";
-    }
+    const std::string refine_label = o.tracker == "raft" && o.refine.refines() ? " (" + o.refine.label() + ")" : "";
     std::printf("roft_vio: %s, %zu images, %zu IMU samples%s; config %s; tracker %s%s%s\n", ds.root.c_str(),
                 ds.cameras[0].images.size(), ds.imu.size(), ds.groundtruth.empty() ? "" : ", ground truth",
                 o.config.c_str(), o.tracker.c_str(), refine_label.c_str(),
@@ -336,9 +319,6 @@ int main(int argc, char** argv) {
       vo.scale = o.scale;
       vo.iters = o.iters;
       using Raft = flow::RaftFlow<raft::RaftSmall>;
-      flow::RefineParams rp;
-      rp.drop_untrusted = o.refine == "drop" || o.refine == "anchor-drop";
-      rp.smooth_sigma_px = o.refine_smooth_px;
       frontend::FundamentalRansacParams fp;
       fp.threshold_px = cfg.F_threshold;
       // One tracker type per (flow, rejector) pair, composed at compile time.
@@ -352,9 +332,7 @@ int main(int argc, char** argv) {
         else if (o.rejector == "fransac") go(frontend::FundamentalRansacRejector(fp));
         else go(frontend::Both<frontend::KdTreeMotionRejector, frontend::FundamentalRansacRejector>{{}, frontend::FundamentalRansacRejector(fp)});
       };
-      if (o.refine == "anchor" || o.refine == "anchor-drop") with_flow(flow::AnchoredFlow<Raft>(Raft(o.weights, vo), rp));
-      else if (o.refine != "off") with_flow(flow::RefinedFlow<Raft>(Raft(o.weights, vo), rp));
-      else with_flow(Raft(o.weights, vo));
+      o.refine.with_flow(Raft(o.weights, vo), with_flow);
     }
     write_outputs(r, ds, o);
     const std::int64_t t0 = ds.cameras[0].images.front().t_ns;
@@ -389,9 +367,13 @@ int main(int argc, char** argv) {
       eval::AlignOptions sim3;
       sim3.mode = eval::AlignMode::sim3;
       const double sim3_scale = eval::align(ev.ref, ev.est, sim3).transform.s;
+      const bool raft_refined = o.tracker == "raft" && o.refine.refines();
       nlohmann::json j = {{"tracker", o.tracker},
-                          {"refine", o.refine},
-                          {"refine_smooth_px", o.tracker == "raft" && o.refine != "off" && o.replay.empty() ? o.refine_smooth_px : 0.0},
+                          {"refine", raft_refined ? o.refine.mode : "off"},
+                          {"refine_smooth_px", raft_refined ? o.refine.smooth_px : 0.0},
+                          {"refine_noise", raft_refined && o.refine.noise},
+                          {"refine_half_window", raft_refined ? o.refine.half_window : 0},
+                          {"refine_max_drop_fraction", raft_refined && o.refine.anchored() ? o.refine.max_drop_fraction : 0.0},
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},

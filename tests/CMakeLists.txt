@@ -134,7 +134,7 @@ if(TARGET roft_track)
   set_tests_properties(examples.roft_track.klt PROPERTIES PASS_REGULAR_EXPRESSION "40 frames, 1[45][0-9]\\.[0-9] tracks alive per frame")
   add_test(NAME examples.roft_track.raft
            COMMAND sh -c "rm -rf '${_tout}_raft' && $<TARGET_FILE:roft_track> '${_v101}' --flow raft --frames 6 --iters 3 --no-images --out '${_tout}_raft' && test $(wc -l < '${_tout}_raft/features.csv') -gt 800")
-  set_tests_properties(examples.roft_track.raft PROPERTIES PASS_REGULAR_EXPRESSION "raft-small scale 0.5, 3 iterations, refined, anchored \\(drop\\), rejector both: 6 frames.*anchor: [1-9][0-9]* corrected against their first patch")
+  set_tests_properties(examples.roft_track.raft PROPERTIES PASS_REGULAR_EXPRESSION "raft-small scale 0.5, 3 iterations, refined, anchored, drop, rejector both: 6 frames.*anchor: [1-9][0-9]* corrected against their first patch")
   # The paper's RAFT tracker, one flag set away.
   add_test(NAME examples.roft_track.raft_paper
            COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --flow raft --refine off --rejector kdtree --frames 3 --iters 2 --no-images --out '${_tout}_raft_paper'")
@@ -268,6 +268,12 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --refine yes")
   roft_cli_error_test(examples.roft_vio.bad_refine_smooth 2 "--refine-smooth expects a Gaussian sigma in px in \\[0, 10\\], got '-1'"
     "$<TARGET_FILE:roft_vio> --refine-smooth -1")
+  roft_cli_error_test(examples.roft_vio.bad_refine_noise 2 "--refine-noise expects on or off, got 'yes'"
+    "$<TARGET_FILE:roft_vio> --refine-noise yes")
+  roft_cli_error_test(examples.roft_vio.bad_refine_window 2 "--refine-window expects an integer half size in \\[1, 20\\], got '0'"
+    "$<TARGET_FILE:roft_vio> --refine-window 0")
+  roft_cli_error_test(examples.roft_vio.bad_refine_max_drop 2 "--refine-max-drop expects a fraction in \\[0, 1\\], got '1.5'"
+    "$<TARGET_FILE:roft_vio> --refine-max-drop 1.5")
   roft_cli_error_test(examples.roft_vio.bad_rejector 2 "--rejector expects kdtree, fransac or both, got 'ransac'"
     "$<TARGET_FILE:roft_vio> --rejector ransac")
   roft_cli_error_test(examples.roft_vio.bad_reanchor 2 "--reanchor expects depth or point, got 'anchor'"

@@ -229,3 +229,109 @@ TEST_SUITE("frontend") {
     }
   }
 }
+
+TEST_SUITE("frontend") {
+  // Noise-relative gates (RefineParams::noise_dn, estimate_noise): on a dim, noisy pair the absolute
+  // NCC gate (0.8) rejects alignments that are as precise as the ones it keeps (the noise, not a
+  // mismatch, lowers their correlation), and the 0.01 px convergence test is below what 6 DN of noise
+  // lets the iterations settle to. With the noise known, the gates measure the noise-free patches.
+  namespace {
+  double corners(double x, double y) {
+    return 128 + 40 * std::sin(0.7 * x + 0.3 * y) + 40 * std::cos(0.35 * x - 0.75 * y) +
+           25 * std::sin(0.55 * x) * std::cos(0.6 * y);
+  }
+  /// 8-bit image of contrast * f(x - sx, y - sy) + white noise of std sigma (seeded by rng).
+  template <class F>
+  cv::Mat noisy_render(F f, double sx, double sy, double contrast, double sigma, cv::RNG& rng, int w = 160, int h = 120) {
+    cv::Mat img(h, w, CV_32F), n(h, w, CV_32F);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) img.at<float>(y, x) = static_cast<float>(contrast * f(x - sx, y - sy));
+    rng.fill(n, cv::RNG::NORMAL, 0.0, sigma);
+    cv::Mat out;
+    cv::Mat(img + n).convertTo(out, CV_8U);  // rounds and saturates
+    return out;
+  }
+  }  // namespace
+
+  // Bound: the estimator's median is of an integer histogram (steps of 1 / (0.6745 * 6) = 0.25 DN), and
+  // 8-bit rounding adds 0.29 DN of uniform noise; the smooth texture's response to the mask is < 0.2 DN.
+  TEST_CASE("estimate_noise_dn finds the white noise added to a textured image") {
+    cv::RNG rng(11);
+    for (const double sigma : {0.0, 2.0, 6.0, 12.0}) {
+      CAPTURE(sigma);
+      const cv::Mat img = noisy_render(texture, 0, 0, 1.0, sigma, rng, 752, 480);
+      const double est = estimate_noise_dn(img);
+      CHECK(std::abs(est - std::sqrt(sigma * sigma + 0.29 * 0.29)) < 0.05 * sigma + 0.3);
+    }
+    CHECK_THROWS_WITH(estimate_noise_dn(cv::Mat()), doctest::Contains("estimate_noise_dn"));
+    CHECK_THROWS_WITH(estimate_noise_dn(cv::Mat(10, 10, CV_32F, cv::Scalar(0))), doctest::Contains("8-bit"));
+    CHECK(estimate_noise_dn(cv::Mat(2, 2, CV_8U, cv::Scalar(0))) == 0.0);  // too small for the mask
+  }
+
+  TEST_CASE("noise-relative gates accept the noisy alignments the absolute gates drop, and still reject mismatches") {
+    const Eigen::Vector2d truth(2.37, -1.62);
+    cv::RNG rng(7);
+    const cv::Mat a = noisy_render(corners, 0, 0, 0.25, 6.0, rng), b = noisy_render(corners, truth.x(), truth.y(), 0.25, 6.0, rng);
+    const RefineImage A(a), B(b);
+    RefineParams absolute, relative;
+    relative.noise_dn = std::sqrt(0.5 * (std::pow(estimate_noise_dn(a), 2) + std::pow(estimate_noise_dn(b), 2)));
+    CHECK(relative.noise_dn == doctest::Approx(6.0).epsilon(0.15));
+    int pass_abs = 0, pass_rel = 0;
+    double err_abs = 0, err_rel = 0;
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 10; ++i) {
+        const Eigen::Vector2d p(20 + 12 * i, 20 + 14 * j), d0 = truth + Eigen::Vector2d(0.5, 0.4);
+        const RefineResult r0 = refine_point(A, B, p, d0, absolute), r1 = refine_point(A, B, p, d0, relative);
+        if (r0.outcome == RefineOutcome::refined) err_abs += (r0.d - truth).norm(), ++pass_abs;
+        if (r1.outcome == RefineOutcome::refined) err_rel += (r1.d - truth).norm(), ++pass_rel;
+      }
+    MESSAGE("accepted: absolute gates " << pass_abs << " of 60 (mean error " << err_abs / std::max(pass_abs, 1)
+                                        << " px), noise-relative " << pass_rel << " (" << err_rel / std::max(pass_rel, 1) << " px)");
+    // Measured: see the MESSAGE; the relative gates must keep nearly all, as precisely (the estimate
+    // started 0.64 px off: an accepted point must have moved most of the way to the truth).
+    CHECK(pass_rel >= 55);
+    CHECK(pass_rel > pass_abs + 10);
+    CHECK(err_rel / pass_rel < 0.3);
+    SUBCASE("a pair of unrelated noisy images is still rejected everywhere") {
+      auto other = [](double x, double y) { return 128 + 60 * std::sin(0.45 * x - 0.8 * y) * std::cos(0.9 * x + 0.2 * y); };
+      const RefineImage C(noisy_render(other, 0, 0, 0.25, 6.0, rng));
+      int accepted = 0;
+      for (int j = 0; j < 6; ++j)
+        for (int i = 0; i < 10; ++i)
+          accepted += refine_point(A, C, Eigen::Vector2d(20 + 12 * i, 20 + 14 * j), truth, relative).outcome == RefineOutcome::refined;
+      CHECK(accepted <= 3);
+    }
+    SUBCASE("on clean images the relative gates keep the shift exact") {
+      const RefineImage prev(render(0, 0)), next(render(truth.x(), truth.y(), 1.6, -40.0));
+      RefineParams clean;
+      clean.noise_dn = estimate_noise_dn(render(0, 0));
+      for (const Eigen::Vector2d& p : {Eigen::Vector2d(40.3, 50.8), Eigen::Vector2d(80, 60), Eigen::Vector2d(111.6, 70.2)}) {
+        const RefineResult r = refine_point(prev, next, p, truth + Eigen::Vector2d(0.6, -0.5), clean);
+        REQUIRE(r.outcome == RefineOutcome::refined);
+        CHECK((r.d - truth).norm() < 0.03);
+      }
+    }
+    SUBCASE("RefinedFlow with estimate_noise uses the two frames' RMS noise") {
+      RefineParams est;
+      est.estimate_noise = true;
+      est.noise_dn = 100;  // replaced
+      FixedFlow base;
+      base.d = truth.cast<float>() + Eigen::Vector2f(0.5f, 0.4f);
+      RefinedFlow<FixedFlow> flow(base, est), plain(base);
+      flow.reset(a);
+      plain.reset(a);
+      const std::vector<Eigen::Vector2f> q{{40, 48}, {80, 62}, {116, 90}};
+      std::vector<Eigen::Vector2f> out(3), out_plain(3);
+      std::vector<std::uint8_t> ok(3);
+      flow.track(b, q, out, ok);
+      plain.track(b, q, out_plain, ok);
+      CHECK(flow.frame_params().noise_dn == doctest::Approx(relative.noise_dn));
+      CHECK(flow.image().noise_dn == doctest::Approx(estimate_noise_dn(b)));
+      CHECK(flow.last_stats().refined >= plain.last_stats().refined);
+      for (std::size_t i = 0; i < q.size(); ++i) {
+        const RefineResult r = refine_point(A, B, q[i].cast<double>(), base.d.cast<double>(), relative);
+        CHECK(out[i] == (r.outcome == RefineOutcome::refined ? r.d.cast<float>() : base.d));
+      }
+    }
+  }
+}

@@ -80,7 +80,7 @@ class AnchoredFlow {
     refined_.track(next, queries, flow, ok);    // Base's step, refined frame to frame
     const RefineImage& cur = refined_.image();
     stats_ = {};
-    RefineParams ap = refine_;
+    RefineParams ap = refined_.frame_params();  // noise_dn as the step used it
     ap.max_correction_px = anchor_.max_correction_px;
     ap.min_ncc = anchor_.min_ncc;
     std::unordered_map<std::uint64_t, Eigen::VectorXd> next_anchors;

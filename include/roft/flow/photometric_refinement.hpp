@@ -56,7 +56,44 @@ struct RefineParams {
   /// the images they prepare (RefineImage(img, sigma)); refine_point and align_template take the
   /// images as given.
   double smooth_sigma_px = 0;
+  /// The images' noise standard deviation (DN) the gates allow for; 0: the gates are absolute. With
+  /// sigma = noise_dn > 0 the NCC gate applies to the NCC the noise-free patches would have,
+  ///   ncc / sqrt(f_T f_I),  f = max(1 - sigma^2 / var, 1/2)       (var: the patch's variance, DN^2)
+  /// and the iterations have converged when |Δd| < max(epsilon_px, converge_noise_fraction sigma_d),
+  /// sigma_d = sigma sqrt(trace (H^-1)_dd) being the displacement's noise-limited standard deviation
+  /// (px) from the Gauss-Newton matrix H. Points whose patch is noise-dominated (f = 1/2 bound) get at
+  /// most a factor 2 on their NCC.
+  double noise_dn = 0;
+  double converge_noise_fraction = 0.5;   ///< see noise_dn
+  /// RefinedFlow / AnchoredFlow: set noise_dn per frame from the two images (estimate_noise_dn, the
+  /// root mean square of the two frames' estimates), replacing the field's value.
+  bool estimate_noise = false;
 };
+
+/// The noise standard deviation (DN) of an 8-bit image, from the median absolute response to the
+/// Laplacian-difference mask [1 -2 1; -2 4 -2; 1 -2 1] (J. Immerkaer, "Fast noise variance
+/// estimation", CVIU 1996, with the median for the mean to be robust to edges): for white noise of
+/// std sigma the response has std 6 sigma, and median |N(0, s)| = 0.6745 s. Texture finer than the
+/// mask counts as noise. Every second row and column is evaluated (a quarter of the pixels).
+inline double estimate_noise_dn(const cv::Mat& gray8) {
+  require(!gray8.empty() && gray8.type() == CV_8UC1,
+          "estimate_noise_dn: expected a non-empty 8-bit single-channel image, got type " + std::to_string(gray8.type()));
+  if (gray8.rows < 3 || gray8.cols < 3) return 0.0;
+  std::vector<int> hist(4 * 255 * 4 + 1, 0);  // |response| <= 16 * 255
+  long count = 0;
+  for (int y = 1; y + 1 < gray8.rows; y += 2) {
+    const std::uint8_t *a = gray8.ptr<std::uint8_t>(y - 1), *b = gray8.ptr<std::uint8_t>(y), *c = gray8.ptr<std::uint8_t>(y + 1);
+    for (int x = 1; x + 1 < gray8.cols; x += 2) {
+      const int r = (a[x - 1] - 2 * a[x] + a[x + 1]) - 2 * (b[x - 1] - 2 * b[x] + b[x + 1]) + (c[x - 1] - 2 * c[x] + c[x + 1]);
+      ++hist[static_cast<std::size_t>(std::abs(r))];
+      ++count;
+    }
+  }
+  long seen = 0;
+  std::size_t median = 0;
+  while (median < hist.size() && 2 * (seen + hist[median]) < count) seen += hist[median++];
+  return static_cast<double>(median) / (0.6745 * 6.0);
+}
 
 /// Why a point's refinement was or was not used (counted per frame in RefineStats).
 enum class RefineOutcome : std::uint8_t {
@@ -93,6 +130,7 @@ struct RefineStats {
 /// A frame prepared for refinement: intensities and central-difference gradients (CV_32F).
 struct RefineImage {
   cv::Mat intensity, grad_x, grad_y;
+  double noise_dn = 0;  ///< the 8-bit image's noise std (DN), when RefinedFlow estimates it (else 0)
   RefineImage() = default;
   /// smooth_sigma_px > 0: the intensities are Gaussian-smoothed first (kernel 2 ceil(3 sigma) + 1, replicated border).
   explicit RefineImage(const cv::Mat& gray8, double smooth_sigma_px = 0) {
@@ -214,7 +252,13 @@ inline RefineResult align_template(const Eigen::VectorXd& T, const RefineImage& 
     d += delta.head<2>();
     alpha += delta[2];
     beta += delta[3];
-    if (delta.head<2>().norm() < params.epsilon_px) {
+    double tolerance = params.epsilon_px;
+    if (params.noise_dn > 0) {  // the displacement's noise-limited std, from the (d, d) block of H^-1
+      const Eigen::Matrix4d Hinv = ldlt.solve(Eigen::Matrix4d::Identity());
+      tolerance = std::max(tolerance, params.converge_noise_fraction * params.noise_dn *
+                                          std::sqrt(std::max(Hinv(0, 0) + Hinv(1, 1), 0.0)));
+    }
+    if (delta.head<2>().norm() < tolerance) {
       converged = true;
       break;
     }
@@ -234,6 +278,11 @@ inline RefineResult align_template(const Eigen::VectorXd& T, const RefineImage& 
   const Eigen::ArrayXd tz = T.array() - T.mean(), iz = I.array() - I.mean();
   const double den = std::sqrt((tz.square().sum()) * (iz.square().sum()));
   res.ncc = den > 0 ? (tz * iz).sum() / den : 0.0;
+  if (params.noise_dn > 0 && den > 0) {  // the NCC of the noise-free patches (RefineParams::noise_dn)
+    const double s2 = params.noise_dn * params.noise_dn;
+    const double f_t = std::max(1 - s2 / tz.square().mean(), 0.5), f_i = std::max(1 - s2 / iz.square().mean(), 0.5);
+    res.ncc /= std::sqrt(f_t * f_i);
+  }
   res.gain = alpha;
   res.offset = beta;
   if (res.ncc < params.min_ncc) {
@@ -273,6 +322,7 @@ class RefinedFlow {
   void reset(const cv::Mat& first) {
     base_.reset(first);
     prev_ = RefineImage(first, params_.smooth_sigma_px);
+    if (params_.estimate_noise) prev_.noise_dn = estimate_noise_dn(first);
   }
 
   void track(const cv::Mat& next, std::span<const Eigen::Vector2f> queries, std::span<Eigen::Vector2f> flow,
@@ -280,6 +330,12 @@ class RefinedFlow {
     require(!prev_.intensity.empty(), "RefinedFlow: track() before reset()");
     base_.track(next, queries, flow, ok);
     RefineImage cur(next, params_.smooth_sigma_px);
+    RefineParams params = params_;
+    if (params_.estimate_noise) {
+      cur.noise_dn = estimate_noise_dn(next);
+      params.noise_dn = std::sqrt(0.5 * (prev_.noise_dn * prev_.noise_dn + cur.noise_dn * cur.noise_dn));
+    }
+    frame_params_ = params;
     stats_ = {};
     outcomes_.assign(queries.size(), RefineOutcome::not_tracked);
     double moved = 0;
@@ -289,7 +345,7 @@ class RefinedFlow {
         continue;
       }
       const RefineResult r =
-          refine_point(prev_, cur, queries[i].cast<double>(), flow[i].cast<double>(), params_);
+          refine_point(prev_, cur, queries[i].cast<double>(), flow[i].cast<double>(), params);
       stats_.count(r.outcome);
       outcomes_[i] = r.outcome;
       if (params_.drop_untrusted && untrusted(r.outcome)) ok[i] = 0;
@@ -307,6 +363,8 @@ class RefinedFlow {
   /// Each query's outcome in the last track() call (index-aligned with its queries).
   std::span<const RefineOutcome> last_outcomes() const { return outcomes_; }
   const RefineParams& params() const { return params_; }
+  /// The parameters the last track() call used (params() with noise_dn estimated, if asked).
+  const RefineParams& frame_params() const { return frame_params_; }
   /// The last image given to reset() or track(), prepared for refinement.
   const RefineImage& image() const { return prev_; }
   Base& base() { return base_; }
@@ -314,7 +372,7 @@ class RefinedFlow {
 
  private:
   Base base_;
-  RefineParams params_;
+  RefineParams params_, frame_params_;
   RefineImage prev_;
   RefineStats stats_;
   std::vector<RefineOutcome> outcomes_;

@@ -1,0 +1,106 @@
+// examples/common/refine_options.hpp — the RAFT tracker's refinement options, shared by roft_vio and
+// roft_track: one parser, one usage text, one label, one way to wrap a flow backend in RefinedFlow or
+// AnchoredFlow (docs/frontend.md measures each option).
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <utility>
+
+#include "cli.hpp"
+#include "roft/flow/anchored_refinement.hpp"
+#include "roft/flow/photometric_refinement.hpp"
+
+/// The usage lines of RefineOptions' options, a string literal (to be concatenated into a usage text).
+#define ROFT_REFINE_USAGE \
+  "  --refine R            sub-pixel photometric refinement of RAFT's points: off; on (frame to frame,\n" \
+  "                        flow::RefinedFlow); drop (a point whose refinement fails, textured and in the\n" \
+  "                        image, is lost); anchor (also aligned against its track's first patch,\n" \
+  "                        flow::AnchoredFlow); anchor-drop (default: anchor, and a point neither\n" \
+  "                        alignment accepts is lost). The paper's RAFT tracker: --refine off --rejector kdtree\n" \
+  "  --refine-smooth S     Gaussian pre-smoothing of the refinement's images, sigma in px (default 0: none;\n" \
+  "                        docs/frontend.md section 7)\n" \
+  "  --refine-noise on|off the refinement's gates relative to each frame's estimated noise: NCC of the\n" \
+  "                        noise-free patches, convergence at the noise-limited precision (default off;\n" \
+  "                        docs/frontend.md section 8)\n" \
+  "  --refine-window H     the refinement's patch half size: (2H+1)^2 pixels, H in [1, 20] (default 5)\n" \
+  "  --refine-max-drop F   with anchor-drop: when more than this fraction of a frame's points would be\n" \
+  "                        lost, none is (the frame is at fault; default 0.5; 1: never vetoed)\n"
+
+namespace roft::examples {
+
+struct RefineOptions {
+  /// off; on (RefinedFlow, frame to frame); drop (a point whose refinement fails, textured and in the
+  /// image, is lost); anchor (AnchoredFlow: also against the track's first patch); anchor-drop (a
+  /// point neither alignment accepts is lost).
+  std::string mode = "anchor-drop";
+  double smooth_px = flow::RefineParams{}.smooth_sigma_px;
+  bool noise = flow::RefineParams{}.estimate_noise;
+  int half_window = flow::RefineParams{}.half_window;
+  double max_drop_fraction = flow::AnchorParams{}.max_drop_fraction;
+
+  /// The usage lines of the options below (ROFT_REFINE_USAGE, a literal for the programs' usage texts).
+  static constexpr const char* usage = ROFT_REFINE_USAGE;
+
+  /// Consumes option `opt` when it is one of these (its value from `value()`); false otherwise.
+  template <class Value>
+  bool parse(const Cli& cli, const std::string& opt, Value&& value) {
+    if (opt == "--refine")
+      mode = cli.choice<std::string>(opt, value(), {{"off", "off"}, {"on", "on"}, {"drop", "drop"}, {"anchor", "anchor"},
+                                                    {"anchor-drop", "anchor-drop"}});
+    else if (opt == "--refine-smooth")
+      smooth_px = cli.number<double>(opt, value(), 0.0, 10.0, "a Gaussian sigma in px in [0, 10]");
+    else if (opt == "--refine-noise")
+      noise = cli.onoff(opt, value());
+    else if (opt == "--refine-window")
+      half_window = cli.number<int>(opt, value(), 1, 20, "an integer half size in [1, 20]");
+    else if (opt == "--refine-max-drop")
+      max_drop_fraction = cli.number<double>(opt, value(), 0.0, 1.0, "a fraction in [0, 1]");
+    else
+      return false;
+    return true;
+  }
+
+  bool refines() const { return mode != "off"; }
+  bool anchored() const { return mode == "anchor" || mode == "anchor-drop"; }
+
+  flow::RefineParams refine_params() const {
+    flow::RefineParams rp;
+    rp.drop_untrusted = mode == "drop" || mode == "anchor-drop";
+    rp.smooth_sigma_px = smooth_px;
+    rp.estimate_noise = noise;
+    rp.half_window = half_window;
+    return rp;
+  }
+  flow::AnchorParams anchor_params() const {
+    flow::AnchorParams ap;
+    ap.max_drop_fraction = max_drop_fraction;
+    return ap;
+  }
+
+  /// "refined, anchored, drop, smoothed 1 px, ..." (what is not the default is named); empty when off.
+  std::string label() const {
+    if (!refines()) return "";
+    std::string l = mode == "on" ? "refined" : mode == "drop" ? "refined, drop"
+                    : mode == "anchor" ? "refined, anchored" : "refined, anchored, drop";
+    char b[64];
+    if (smooth_px > 0) std::snprintf(b, sizeof b, ", smoothed %g px", smooth_px), l += b;
+    if (noise) l += ", noise-relative gates";
+    if (half_window != flow::RefineParams{}.half_window)
+      std::snprintf(b, sizeof b, ", %dx%d patches", 2 * half_window + 1, 2 * half_window + 1), l += b;
+    if (mode == "anchor-drop" && max_drop_fraction != flow::AnchorParams{}.max_drop_fraction)
+      std::snprintf(b, sizeof b, ", drop veto above %g", max_drop_fraction), l += b;
+    return l;
+  }
+
+  /// Calls f with `base` wrapped as the mode asks: AnchoredFlow<Base>, RefinedFlow<Base> or Base itself
+  /// (one instantiation of f per wrapper, composed at compile time).
+  template <class Base, class F>
+  void with_flow(Base base, F&& f) const {
+    if (anchored()) f(flow::AnchoredFlow<Base>(std::move(base), refine_params(), anchor_params()));
+    else if (refines()) f(flow::RefinedFlow<Base>(std::move(base), refine_params()));
+    else f(std::move(base));
+  }
+};
+
+}  // namespace roft::examples
