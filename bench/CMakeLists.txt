@@ -26,3 +26,6 @@ target_compile_definitions(estimator_real PRIVATE ROFT_SOURCE_DIR="${PROJECT_SOU
 add_executable(bench_frontend bench_frontend.cpp)
 target_link_libraries(bench_frontend PRIVATE roft::roft roft_build_flags benchmark::benchmark)
 target_compile_definitions(bench_frontend PRIVATE ROFT_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+
+add_executable(refine_gates refine_gates.cpp)
+target_link_libraries(refine_gates PRIVATE roft::roft roft_build_flags)

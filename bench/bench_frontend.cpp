@@ -116,7 +116,7 @@ struct OffsetFlow {
   }
 };
 
-/// Arg: 0 the absolute gates (the default), 1 the noise-relative ones (estimate_noise).
+/// Arg: 0 the absolute gates (estimate_noise off), 1 the noise-relative ones (the default).
 void BM_AnchoredFlowOverhead150(benchmark::State& state) {
   const Pair& p = pair();
   roft::flow::RefineParams rp;

@@ -11,9 +11,11 @@
 For every seed, trajectory and preset it renders the sequence if it is missing (roft_simulate
 --preset P --trajectory tests/data/euroc/groundtruth/SEQ.csv --seed S --duration D --depth on),
 runs roft_vio with each tracker (raft: roft_vio's default RAFT tracker, the paper's with the anchored
-refinement and KD-tree + F-RANSAC rejection; raft-paper: the paper's RAFT tracker, RAFT-small at
-scale 0.5 with 6 iterations and the KD-tree rejector; raft-refined: raft-paper with flow::RefinedFlow;
-raft-smooth: the default with --refine-smooth 1; klt: VINS-Mono's KLT front end) with
+refinement under noise-relative gates and KD-tree + F-RANSAC rejection; raft-abs: the default before
+2026-12-21, its gates absolute (--refine-noise off); raft-paper: the paper's RAFT tracker, RAFT-small
+at scale 0.5 with 6 iterations and the KD-tree rejector; raft-refined: raft-paper with
+flow::RefinedFlow, absolute gates; raft-smooth: raft-abs with --refine-smooth 1; raft-21: the default
+with 21x21 refinement patches; klt: VINS-Mono's KLT front end) with
 examples/config/euroc_mono_imu.yaml, scores the tracks against the rendered ground truth
 (bench/track_vs_truth.py), and writes the report: the table (mean RPE, ATE RMSE, Sim3 scale, resets
 and failures per method), the tracker statistics, the run time per frame, and the figures of seed 1
@@ -45,15 +47,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # bench/track_vs_truth
 ROOT = Path(__file__).resolve().parent.parent
 TRACKERS = {
     "raft": ["--tracker", "raft"],  # roft_vio's default RAFT tracker
+    # the default before 2026-12-21: the refinement's gates absolute (docs/frontend.md section 8)
+    "raft-abs": ["--tracker", "raft", "--refine-noise", "off"],
     "raft-paper": ["--tracker", "raft", "--refine", "off", "--rejector", "kdtree"],
-    "raft-refined": ["--tracker", "raft", "--refine", "on", "--rejector", "kdtree"],
-    "raft-smooth": ["--tracker", "raft", "--refine-smooth", "1"],  # the default, refinement on sigma 1 px smoothed images
-    "raft-noise": ["--tracker", "raft", "--refine-noise", "on"],  # the default with noise-relative refinement gates
+    "raft-refined": ["--tracker", "raft", "--refine", "on", "--rejector", "kdtree", "--refine-noise", "off"],
+    # raft-abs with the refinement on sigma 1 px smoothed images (docs/frontend.md section 7)
+    "raft-smooth": ["--tracker", "raft", "--refine-smooth", "1", "--refine-noise", "off"],
+    "raft-21": ["--tracker", "raft", "--refine-noise", "on", "--refine-window", "10"],  # the default with KLT's 21x21 patches
     "klt": ["--tracker", "klt"],
 }
-LABELS = {"raft": "RAFT (roft)", "raft-paper": "RAFT (paper)", "raft-refined": "RAFT refined",
-          "raft-smooth": "RAFT (roft), smoothed",
-          "raft-noise": "RAFT (roft), noise gates", "klt": "KLT"}
+LABELS = {"raft": "RAFT (roft)", "raft-abs": "RAFT (roft), absolute gates", "raft-paper": "RAFT (paper)",
+          "raft-refined": "RAFT refined", "raft-smooth": "RAFT (roft), smoothed", "raft-21": "RAFT (roft), 21x21",
+          "klt": "KLT"}
 
 
 def sh(cmd, log):
@@ -420,12 +425,15 @@ def report(args):
              "evaluated as evo does (`evo_ape euroc GT EST -a`, `evo_rpe euroc GT EST -a --delta 1 --delta_unit f`, "
              "translation, metres). Trackers: **RAFT (roft)** = `roft_vio --tracker raft`, the default: RAFT (paper) with "
              "`flow::AnchoredFlow` (sub-pixel alignment frame to frame and against each track's first patch, a point "
-             "neither accepts is lost) and the KD-tree then fundamental-matrix RANSAC rejectors; "
+             "neither accepts is lost; gates relative to each frame's estimated noise) and the KD-tree then "
+             "fundamental-matrix RANSAC rejectors; **RAFT (roft), absolute gates** = the default before 2026-12-21 "
+             "(`--refine-noise off`: the alignments' NCC and convergence gates in absolute units); "
              "**RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
              "warm start, KD-tree motion rejector (the paper's Algorithm 1); **RAFT refined** = the same with "
-             "`flow::RefinedFlow` (sub-pixel photometric refinement with gain/offset, roft's addition); "
-             "**RAFT (roft), smoothed** = the default with `--refine-smooth 1` (both images Gaussian-smoothed, "
-             "sigma 1 px, before the alignments); **KLT** = "
+             "`flow::RefinedFlow` (sub-pixel photometric refinement with gain/offset, roft's addition; absolute gates); "
+             "**RAFT (roft), smoothed** = the absolute-gates tracker with `--refine-smooth 1` (both images Gaussian-smoothed, "
+             "sigma 1 px, before the alignments); **RAFT (roft), 21x21** = the default with `--refine-window 10` "
+             "(KLT's window size for the alignments); **KLT** = "
              "VINS-Mono's front end (CLAHE, 21x21 pyramidal LK, fundamental-matrix RANSAC). Means over seeds; "
              "a failure is a run whose estimator never initialized.\n")
     findings = Path(args.report).with_name(Path(args.report).stem + "_findings.md")  # results.md: results_findings.md

@@ -155,6 +155,17 @@ if(TARGET roft_track)
   roft_cli_error_test(examples.roft_track.bad_camera 1 "no camera folder 'cam7'"
     "$<TARGET_FILE:roft_track> '${_v101}' --camera cam7")
 endif()
+if(TARGET refine_gates)
+  # A sequence against itself: every gate accepts nearly all (the reference is the same refinement).
+  add_test(NAME bench.refine_gates.smoke
+           COMMAND refine_gates ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/MH_01_10s ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/MH_01_10s --frames 21 --step 10)
+  set_tests_properties(bench.refine_gates.smoke PROPERTIES PASS_REGULAR_EXPRESSION
+    "2 frame pairs.*\\| noise-relative gates \\(the default\\) \\| [0-9]+ \\((9[0-9]|100) %\\)")
+  roft_cli_error_test(bench.refine_gates.mismatch 1 "V1_01_mini: 40 cam0 images, expected 200 as in"
+    "$<TARGET_FILE:refine_gates> '${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/MH_01_10s' '${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/V1_01_mini'")
+  roft_cli_error_test(bench.refine_gates.bad_step 2 "--step must be >= 1"
+    "$<TARGET_FILE:refine_gates> a b --step 0")
+endif()
 if(TARGET tracker_eval)
   add_test(NAME bench.tracker_eval.smoke
            COMMAND tracker_eval ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc --v1-01 ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/V1_01_mini
@@ -217,8 +228,9 @@ if(TARGET roft_vio)
   # VINS-Mono's published run scores 0.004-0.005 m (SE3) over this window; the bound is 0.02 m (issue 7).
   set_tests_properties(examples.roft_vio.klt PROPERTIES PASS_REGULAR_EXPRESSION
     "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
-  # The default RAFT tracker (anchored refinement with drop, KD-tree + F-RANSAC; docs/frontend.md section 6):
-  # 0.0051 m over these 120 frames, 0.0057 over all 200 (the paper's tracker 0.0082 / 0.0144, KLT 0.0051).
+  # The default RAFT tracker (anchored refinement with drop under noise-relative gates, KD-tree + F-RANSAC;
+  # docs/frontend.md sections 6 and 8): 0.0040 m over these 120 frames, 0.0054 over all 200 (with the absolute
+  # gates of before 0.0051 / 0.0057; the paper's tracker 0.0082 / 0.0144, KLT 0.0051 over 200).
   add_test(NAME examples.roft_vio.raft
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames 120 --out ${_vout}_raft)
   set_tests_properties(examples.roft_vio.raft PROPERTIES PASS_REGULAR_EXPRESSION
@@ -228,8 +240,9 @@ if(TARGET roft_vio)
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine off --rejector kdtree --frames 120 --out ${_vout}_paper)
   set_tests_properties(examples.roft_vio.raft_paper PROPERTIES PASS_REGULAR_EXPRESSION
     "tracker raft, KD-tree rejector.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
-  # The anchored refinement without drop, KD-tree alone; measured over all 200 frames:
-  # 0.0083 m (RAFT alone 0.0144, RefinedFlow 0.0096, KLT 0.0050; docs/frontend.md).
+  # The anchored refinement without drop, KD-tree alone: 0.0051 m over these 120 frames (2026-12-21, noise-relative
+  # gates); with the absolute gates over all 200 frames 0.0083 m (RAFT alone 0.0144, RefinedFlow 0.0096, KLT 0.0050;
+  # docs/frontend.md).
   add_test(NAME examples.roft_vio.refine_anchor
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine anchor --rejector kdtree --frames 120 --out ${_vout}_anchor)
   set_tests_properties(examples.roft_vio.refine_anchor PROPERTIES PASS_REGULAR_EXPRESSION

@@ -21,8 +21,8 @@
   "  --refine-smooth S     Gaussian pre-smoothing of the refinement's images, sigma in px (default 0: none;\n" \
   "                        docs/frontend.md section 7)\n" \
   "  --refine-noise on|off the refinement's gates relative to each frame's estimated noise: NCC of the\n" \
-  "                        noise-free patches, convergence at the noise-limited precision (default off;\n" \
-  "                        docs/frontend.md section 8)\n" \
+  "                        noise-free patches, convergence at the noise-limited precision (default on;\n" \
+  "                        off: the absolute gates of before; docs/frontend.md section 8)\n" \
   "  --refine-window H     the refinement's patch half size: (2H+1)^2 pixels, H in [1, 20] (default 5)\n" \
   "  --refine-max-drop F   with anchor-drop: when more than this fraction of a frame's points would be\n" \
   "                        lost, none is (the frame is at fault; default 0.5; 1: never vetoed)\n"
@@ -85,7 +85,7 @@ struct RefineOptions {
                     : mode == "anchor" ? "refined, anchored" : "refined, anchored, drop";
     char b[64];
     if (smooth_px > 0) std::snprintf(b, sizeof b, ", smoothed %g px", smooth_px), l += b;
-    if (noise) l += ", noise-relative gates";
+    if (noise != flow::RefineParams{}.estimate_noise) l += noise ? ", noise-relative gates" : ", absolute gates";
     if (half_window != flow::RefineParams{}.half_window)
       std::snprintf(b, sizeof b, ", %dx%d patches", 2 * half_window + 1, 2 * half_window + 1), l += b;
     if (mode == "anchor-drop" && max_drop_fraction != flow::AnchorParams{}.max_drop_fraction)

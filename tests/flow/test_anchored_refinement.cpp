@@ -174,6 +174,69 @@ TEST_SUITE("frontend") {
     CHECK_THROWS_WITH(AnchoredFlow<FixedFlow>(base, rp, bad), doctest::Contains("max_drop_fraction must be in [0, 1]"));
   }
 
+  // In the dark (a quarter of the contrast, 6 DN of white noise: the `dark` variant's noise at its
+  // signal) the absolute gates fail alignments the noise, not a mismatch, degrades, and with
+  // drop_untrusted the tracks die; the noise-relative gates (RefineParams::estimate_noise) keep them,
+  // and the kept tracks stay on the truth (anchored: the error does not grow with the frames).
+  TEST_CASE("AnchoredFlow in the dark: noise-relative gates keep the tracks the absolute gates drop, on the truth") {
+    auto dim = [](double sx, double sy, std::mt19937& rng) {
+      std::normal_distribution<double> noise(0.0, 6.0);
+      cv::Mat m(140, 200, CV_8UC1);
+      for (int y = 0; y < 140; ++y)
+        for (int x = 0; x < 200; ++x) {
+          const double X = x - sx, Y = y - sy;
+          const double v = 128 + 40 * std::sin(0.7 * X + 0.3 * Y) + 40 * std::cos(0.35 * X - 0.75 * Y) +
+                           25 * std::sin(0.55 * X) * std::cos(0.6 * Y);
+          m.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(0.25 * v + noise(rng));
+        }
+      return m;
+    };
+    const Eigen::Vector2d step(0.37, 0.23);
+    const int frames = 30;
+    auto run = [&](bool noise_relative, int& alive, double& mean_error) {
+      FixedFlow base;
+      base.d = step.cast<float>() + Eigen::Vector2f(0.5f, 0.0f);  // within the step's 1.5 px
+      RefineParams rp;
+      rp.drop_untrusted = true;
+      rp.estimate_noise = noise_relative;
+      AnchorParams never_vetoed;  // the test is of the points' gates, not of the frame's veto
+      never_vetoed.max_drop_fraction = 1.0;
+      AnchoredFlow<FixedFlow> flow(base, rp, never_vetoed);
+      std::mt19937 rng(3);
+      flow.reset(dim(0, 0, rng));
+      std::vector<Eigen::Vector2f> start, q, out;
+      for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 6; ++i) start.push_back({25.0f + 28 * i, 25.0f + 28 * j});
+      q = start;
+      std::vector<int> index(q.size());
+      for (std::size_t i = 0; i < index.size(); ++i) index[i] = static_cast<int>(i);
+      for (int k = 1; k <= frames; ++k) {
+        out.assign(q.size(), {0, 0});
+        std::vector<std::uint8_t> ok(q.size());
+        flow.track(dim(step.x() * k, step.y() * k, rng), q, out, ok);
+        std::vector<Eigen::Vector2f> kept;
+        std::vector<int> kept_index;
+        for (std::size_t i = 0; i < q.size(); ++i)
+          if (ok[i]) kept.push_back(q[i] + out[i]), kept_index.push_back(index[i]);
+        q = kept, index = kept_index;
+      }
+      alive = static_cast<int>(q.size());
+      mean_error = 0;
+      for (std::size_t i = 0; i < q.size(); ++i)
+        mean_error += (q[i].cast<double>() - (start[static_cast<std::size_t>(index[i])].cast<double>() + frames * step)).norm();
+      mean_error /= std::max<std::size_t>(q.size(), 1);
+    };
+    int alive_abs = 0, alive_rel = 0;
+    double err_abs = 0, err_rel = 0;
+    run(false, alive_abs, err_abs);
+    run(true, alive_rel, err_rel);
+    MESSAGE("after " << frames << " frames: absolute gates " << alive_abs << " of 24 tracks alive (mean error " << err_abs
+                     << " px), noise-relative " << alive_rel << " (" << err_rel << " px)");
+    CHECK(alive_rel >= 20);
+    CHECK(alive_rel > alive_abs);
+    CHECK(err_rel < 0.35);
+  }
+
   TEST_CASE("align_template refuses a template of the wrong size, naming both sizes") {
     std::mt19937 rng(5);
     const RefineImage img(render(0, 0, rng));

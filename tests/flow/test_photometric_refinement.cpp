@@ -212,7 +212,7 @@ TEST_SUITE("frontend") {
       smoothed.track(next, q, out_smooth, ok);
       const RefineImage a(render(0, 0), 1.0), b(next, 1.0);
       for (std::size_t i = 0; i < q.size(); ++i) {
-        const RefineResult r = refine_point(a, b, q[i].cast<double>(), {1.0, 1.0}, smooth);
+        const RefineResult r = refine_point(a, b, q[i].cast<double>(), {1.0, 1.0}, smoothed.frame_params());
         REQUIRE(r.outcome == RefineOutcome::refined);
         CHECK(out_smooth[i] == r.d.cast<float>());
         CHECK(out_smooth[i] != out_plain[i]);  // the sigma reached the images
@@ -311,13 +311,16 @@ TEST_SUITE("frontend") {
         CHECK((r.d - truth).norm() < 0.03);
       }
     }
-    SUBCASE("RefinedFlow with estimate_noise uses the two frames' RMS noise") {
+    SUBCASE("RefinedFlow with estimate_noise (the default) uses the two frames' RMS noise") {
+      CHECK(RefineParams{}.estimate_noise);
       RefineParams est;
       est.estimate_noise = true;
       est.noise_dn = 100;  // replaced
       FixedFlow base;
       base.d = truth.cast<float>() + Eigen::Vector2f(0.5f, 0.4f);
-      RefinedFlow<FixedFlow> flow(base, est), plain(base);
+      RefineParams absolute_gates;
+      absolute_gates.estimate_noise = false;
+      RefinedFlow<FixedFlow> flow(base, est), plain(base, absolute_gates);
       flow.reset(a);
       plain.reset(a);
       const std::vector<Eigen::Vector2f> q{{40, 48}, {80, 62}, {116, 90}};

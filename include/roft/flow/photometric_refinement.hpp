@@ -66,8 +66,10 @@ struct RefineParams {
   double noise_dn = 0;
   double converge_noise_fraction = 0.5;   ///< see noise_dn
   /// RefinedFlow / AnchoredFlow: set noise_dn per frame from the two images (estimate_noise_dn, the
-  /// root mean square of the two frames' estimates), replacing the field's value.
-  bool estimate_noise = false;
+  /// root mean square of the two frames' estimates), replacing the field's value. On by default
+  /// (docs/frontend.md section 8: in the dark the absolute gates drop precise alignments); false
+  /// keeps noise_dn as given (0: the absolute gates of before).
+  bool estimate_noise = true;
 };
 
 /// The noise standard deviation (DN) of an 8-bit image, from the median absolute response to the
