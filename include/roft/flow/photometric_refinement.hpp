@@ -15,8 +15,11 @@
 // robust. The refined d replaces Base's only when it is trustworthy: the iterations converged
 // (|Δd| < epsilon), it moved at most max_correction_px from Base's estimate, the gain is plausible,
 // the patch has texture (smallest eigenvalue of the 2x2 gradient structure tensor per pixel), and the
-// zero-mean normalized cross-correlation of the aligned patches is at least min_ncc. Otherwise
-// Base's estimate stands (ok[i] is Base's). Pixel convention: (0, 0) is the centre of the top-left
+// zero-mean normalized cross-correlation of the aligned patches is at least min_ncc. By default
+// (RefineParams::estimate_noise) RefinedFlow measures the NCC and convergence gates against each
+// frame's estimated noise (RefineParams::noise_dn: the NCC of the noise-free patches, convergence at
+// the noise-limited precision), so that a dim, noisy frame's precise alignments are not refused.
+// Otherwise Base's estimate stands (ok[i] is Base's). Pixel convention: (0, 0) is the centre of the top-left
 // pixel; images are bilinearly interpolated, gradients are central differences.
 //
 // This step is roft's addition to the paper's tracker (which reads RAFT's flow alone); the
