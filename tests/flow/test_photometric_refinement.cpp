@@ -329,6 +329,25 @@ TEST_SUITE("frontend") {
       flow.track(b, q, out, ok);
       plain.track(b, q, out_plain, ok);
       CHECK(flow.frame_params().noise_dn == doctest::Approx(relative.noise_dn));
+      // With pre-smoothing the estimate (on the 8-bit frames) is scaled by what the blur leaves of white
+      // noise: sigma 1 px keeps sum g_i^2 = 0.28 of its std (checked on blurred noise itself).
+      RefineParams smoothed = est;
+      smoothed.smooth_sigma_px = 1.0;
+      RefinedFlow<FixedFlow> sflow(base, smoothed);
+      CHECK(sflow.frame_params().smooth_sigma_px == 1.0);  // the configured parameters before the first frame
+      std::vector<Eigen::Vector2f> out_smoothed(3);
+      std::vector<std::uint8_t> ok_smoothed(3);
+      sflow.reset(a);
+      sflow.track(b, q, out_smoothed, ok_smoothed);
+      const double gain = RefinedFlow<FixedFlow>::smoothed_noise_gain(1.0);
+      CHECK(gain == doctest::Approx(0.282).epsilon(0.01));
+      CHECK(sflow.frame_params().noise_dn == doctest::Approx(gain * relative.noise_dn));
+      cv::Mat white(240, 320, CV_32F), blurred;
+      cv::RNG(3).fill(white, cv::RNG::NORMAL, 0.0, 10.0);
+      cv::GaussianBlur(white, blurred, cv::Size(7, 7), 1.0, 1.0, cv::BORDER_REPLICATE);
+      cv::Scalar mean, sd;
+      cv::meanStdDev(blurred, mean, sd);
+      CHECK(sd[0] / 10.0 == doctest::Approx(gain).epsilon(0.05));
       CHECK(flow.image().noise_dn == doctest::Approx(estimate_noise_dn(b)));
       CHECK(flow.last_stats().refined >= plain.last_stats().refined);
       for (std::size_t i = 0; i < q.size(); ++i) {

@@ -63,13 +63,15 @@ struct RefineParams {
   /// sigma = noise_dn > 0 the NCC gate applies to the NCC the noise-free patches would have,
   ///   ncc / sqrt(f_T f_I),  f = max(1 - sigma^2 / var, 1/2)       (var: the patch's variance, DN^2)
   /// and the iterations have converged when |Δd| < max(epsilon_px, converge_noise_fraction sigma_d),
-  /// sigma_d = sigma sqrt(trace (H^-1)_dd) being the displacement's noise-limited standard deviation
-  /// (px) from the Gauss-Newton matrix H. Points whose patch is noise-dominated (f = 1/2 bound) get at
+  /// sigma_d = sigma sqrt(trace (H^-1)_dd) being the displacement's standard deviation (px) under one
+  /// image's noise, from the Gauss-Newton matrix H (under both patches' noise it is sqrt(1 + gain^2)
+  /// times that; the fraction was chosen with this sigma_d). Points whose patch is noise-dominated (f = 1/2 bound) get at
   /// most a factor 2 on their NCC.
   double noise_dn = 0;
   double converge_noise_fraction = 0.5;   ///< see noise_dn
   /// RefinedFlow / AnchoredFlow: set noise_dn per frame from the two images (estimate_noise_dn, the
-  /// root mean square of the two frames' estimates), replacing the field's value. On by default
+  /// root mean square of the two frames' estimates, times what smooth_sigma_px's blur leaves of white
+  /// noise: RefinedFlow::smoothed_noise_gain), replacing the field's value. On by default
   /// (docs/frontend.md section 8: in the dark the absolute gates drop precise alignments); false
   /// keeps noise_dn as given (0: the absolute gates of before).
   bool estimate_noise = true;
@@ -317,7 +319,8 @@ inline RefineResult refine_point(const RefineImage& prev, const RefineImage& nex
 template <FlowPolicy Base>
 class RefinedFlow {
  public:
-  explicit RefinedFlow(Base base, const RefineParams& params = {}) : base_(std::move(base)), params_(params) {
+  explicit RefinedFlow(Base base, const RefineParams& params = {})
+      : base_(std::move(base)), params_(params), frame_params_(params) {
     require(params.half_window >= 1 && params.max_iterations >= 1 && params.max_correction_px > 0,
             "RefinedFlow: half_window and max_iterations must be >= 1 and max_correction_px > 0");
     require(params.smooth_sigma_px >= 0 && params.smooth_sigma_px <= 50,
@@ -338,7 +341,8 @@ class RefinedFlow {
     RefineParams params = params_;
     if (params_.estimate_noise) {
       cur.noise_dn = estimate_noise_dn(next);
-      params.noise_dn = std::sqrt(0.5 * (prev_.noise_dn * prev_.noise_dn + cur.noise_dn * cur.noise_dn));
+      params.noise_dn = smoothed_noise_gain(params_.smooth_sigma_px) *
+                        std::sqrt(0.5 * (prev_.noise_dn * prev_.noise_dn + cur.noise_dn * cur.noise_dn));
     }
     frame_params_ = params;
     stats_ = {};
@@ -361,6 +365,15 @@ class RefinedFlow {
     }
     stats_.mean_correction_px = stats_.refined > 0 ? moved / stats_.refined : 0.0;
     prev_ = std::move(cur);
+  }
+
+  /// The factor by which RefineImage's Gaussian pre-smoothing (sigma px; 0: none) scales white noise's
+  /// std: the 2-D kernel g g^T has sum of squares (sum_i g_i^2)^2, so the std scales by sum_i g_i^2.
+  static double smoothed_noise_gain(double sigma_px) {
+    if (!(sigma_px > 0)) return 1.0;
+    const int k = 2 * static_cast<int>(std::ceil(3 * sigma_px)) + 1;
+    const cv::Mat g = cv::getGaussianKernel(k, sigma_px, CV_64F);
+    return g.dot(g);
   }
 
   /// What happened to the last frame's points.
