@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "roft/core/error.hpp"
+#include "roft/core/internal/quantile.hpp"
 #include "roft/flow/photometric_refinement.hpp"
 #include "roft/io/euroc.hpp"
 
@@ -41,11 +42,8 @@ struct Variant {
   bool noise;  // noise_dn from the pair's estimates
 };
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
+/// roft::internal::quantile of a copy (rank floor(q (n - 1))), NaN for an empty sample.
+double quantile(std::vector<double> v, double q) { return v.empty() ? std::nan("") : internal::quantile(v, q); }
 
 cv::Mat read_gray(const std::string& path) {
   cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);

@@ -33,6 +33,25 @@ cv::Mat render(double sx, double sy, double gain = 1, double offset = 0, int w =
   return m;
 }
 
+/// A corner-rich texture (waves of 7.6-8.3 px periods in several directions: an 11x11 patch is well
+/// conditioned; `texture` above is nearly a ramp within a patch, where noise moves the aperture).
+double corners(double x, double y) {
+  return 128 + 40 * std::sin(0.7 * x + 0.3 * y) + 40 * std::cos(0.35 * x - 0.75 * y) +
+         25 * std::sin(0.55 * x) * std::cos(0.6 * y);
+}
+
+/// 8-bit image of contrast * f(x - sx, y - sy) + white noise of std sigma (seeded by rng).
+template <class F>
+cv::Mat noisy_render(F f, double sx, double sy, double contrast, double sigma, cv::RNG& rng, int w = 160, int h = 120) {
+  cv::Mat img(h, w, CV_32F), n(h, w, CV_32F);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) img.at<float>(y, x) = static_cast<float>(contrast * f(x - sx, y - sy));
+  rng.fill(n, cv::RNG::NORMAL, 0.0, sigma);
+  cv::Mat out;
+  cv::Mat(img + n).convertTo(out, CV_8U);  // rounds and saturates
+  return out;
+}
+
 using roft::test::FixedFlow;
 
 }  // namespace
@@ -154,23 +173,8 @@ TEST_SUITE("frontend") {
       }
     }
     SUBCASE("dim and noisy") {
-      // A corner-rich texture (waves of 7.6-8.3 px periods in several directions: an 11x11 patch is well conditioned;
-      // the smooth texture above is nearly a ramp within a patch, where noise moves the aperture).
-      auto corners = [](double x, double y) {
-        return 128 + 40 * std::sin(0.7 * x + 0.3 * y) + 40 * std::cos(0.35 * x - 0.75 * y) +
-               25 * std::sin(0.55 * x) * std::cos(0.6 * y);
-      };
       cv::RNG rng(7);
-      auto noisy = [&](double sx, double sy) {
-        cv::Mat f(120, 160, CV_32F), n(120, 160, CV_32F);
-        for (int y = 0; y < 120; ++y)
-          for (int x = 0; x < 160; ++x) f.at<float>(y, x) = static_cast<float>(0.25 * corners(x - sx, y - sy));
-        rng.fill(n, cv::RNG::NORMAL, 0.0, 6.0);
-        cv::Mat out;
-        cv::Mat(f + n).convertTo(out, CV_8U);  // saturating
-        return out;
-      };
-      const cv::Mat a = noisy(0, 0), b = noisy(truth.x(), truth.y());
+      const cv::Mat a = noisy_render(corners, 0, 0, 0.25, 6.0, rng), b = noisy_render(corners, truth.x(), truth.y(), 0.25, 6.0, rng);
       const RefineImage raw_a(a), raw_b(b), sm_a(a, 1.0), sm_b(b, 1.0);
       RefineParams loose;  // every converged alignment counts: the comparison is of precision, not of gates
       loose.min_ncc = -1;
@@ -235,23 +239,6 @@ TEST_SUITE("frontend") {
   // NCC gate (0.8) rejects alignments that are as precise as the ones it keeps (the noise, not a
   // mismatch, lowers their correlation), and the 0.01 px convergence test is below what 6 DN of noise
   // lets the iterations settle to. With the noise known, the gates measure the noise-free patches.
-  namespace {
-  double corners(double x, double y) {
-    return 128 + 40 * std::sin(0.7 * x + 0.3 * y) + 40 * std::cos(0.35 * x - 0.75 * y) +
-           25 * std::sin(0.55 * x) * std::cos(0.6 * y);
-  }
-  /// 8-bit image of contrast * f(x - sx, y - sy) + white noise of std sigma (seeded by rng).
-  template <class F>
-  cv::Mat noisy_render(F f, double sx, double sy, double contrast, double sigma, cv::RNG& rng, int w = 160, int h = 120) {
-    cv::Mat img(h, w, CV_32F), n(h, w, CV_32F);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) img.at<float>(y, x) = static_cast<float>(contrast * f(x - sx, y - sy));
-    rng.fill(n, cv::RNG::NORMAL, 0.0, sigma);
-    cv::Mat out;
-    cv::Mat(img + n).convertTo(out, CV_8U);  // rounds and saturates
-    return out;
-  }
-  }  // namespace
 
   // Bound: the estimator's median is of an integer histogram (steps of 1 / (0.6745 * 6) = 0.25 DN), and
   // 8-bit rounding adds 0.29 DN of uniform noise; the smooth texture's response to the mask is < 0.2 DN.

@@ -136,6 +136,7 @@ struct RefineStats {
 
 /// A frame prepared for refinement: intensities and central-difference gradients (CV_32F).
 struct RefineImage {
+  static constexpr double max_smooth_sigma_px = 50;  ///< larger sigmas are refused (the kernel would overflow)
   cv::Mat intensity, grad_x, grad_y;
   double noise_dn = 0;  ///< the 8-bit image's noise std (DN), when RefinedFlow estimates it (else 0)
   RefineImage() = default;
@@ -143,8 +144,7 @@ struct RefineImage {
   explicit RefineImage(const cv::Mat& gray8, double smooth_sigma_px = 0) {
     require(!gray8.empty() && gray8.type() == CV_8UC1,
             "RefineImage: expected a non-empty 8-bit single-channel image, got type " + std::to_string(gray8.type()));
-    require(smooth_sigma_px >= 0 && smooth_sigma_px <= 50,
-            "RefineImage: smooth_sigma_px must be in [0, 50] px, got " + std::to_string(smooth_sigma_px));
+    check_smooth_sigma("RefineImage", smooth_sigma_px);
     gray8.convertTo(intensity, CV_32F);
     if (smooth_sigma_px > 0) {
       const int k = 2 * static_cast<int>(std::ceil(3 * smooth_sigma_px)) + 1;
@@ -153,6 +153,11 @@ struct RefineImage {
     const cv::Mat k = (cv::Mat_<float>(1, 3) << -0.5f, 0.0f, 0.5f);
     cv::filter2D(intensity, grad_x, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
     cv::filter2D(intensity, grad_y, CV_32F, k.t(), cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  }
+  /// Throws roft::Error naming `who` unless sigma is in [0, max_smooth_sigma_px] (NaN included).
+  static void check_smooth_sigma(const char* who, double sigma) {
+    require(sigma >= 0 && sigma <= max_smooth_sigma_px,
+            std::string(who) + ": smooth_sigma_px must be in [0, 50] px, got " + std::to_string(sigma));
   }
   int width() const { return intensity.cols; }
   int height() const { return intensity.rows; }
@@ -259,13 +264,14 @@ inline RefineResult align_template(const Eigen::VectorXd& T, const RefineImage& 
     d += delta.head<2>();
     alpha += delta[2];
     beta += delta[3];
-    double tolerance = params.epsilon_px;
-    if (params.noise_dn > 0) {  // the displacement's noise-limited std, from the (d, d) block of H^-1
-      const Eigen::Matrix4d Hinv = ldlt.solve(Eigen::Matrix4d::Identity());
-      tolerance = std::max(tolerance, params.converge_noise_fraction * params.noise_dn *
-                                          std::sqrt(std::max(Hinv(0, 0) + Hinv(1, 1), 0.0)));
-    }
-    if (delta.head<2>().norm() < tolerance) {
+    // Converged below epsilon_px, or (noise_dn > 0) below the fraction of the displacement's noise-limited
+    // std, from the (d, d) block of H^-1 (its two diagonal entries, solved only when epsilon is not met).
+    const double step = delta.head<2>().norm();
+    auto noise_limited = [&] {
+      const double hinv_xx = ldlt.solve(Eigen::Vector4d::Unit(0))[0], hinv_yy = ldlt.solve(Eigen::Vector4d::Unit(1))[1];
+      return params.converge_noise_fraction * params.noise_dn * std::sqrt(std::max(hinv_xx + hinv_yy, 0.0));
+    };
+    if (step < params.epsilon_px || (params.noise_dn > 0 && step < noise_limited())) {
       converged = true;
       break;
     }
@@ -323,8 +329,7 @@ class RefinedFlow {
       : base_(std::move(base)), params_(params), frame_params_(params) {
     require(params.half_window >= 1 && params.max_iterations >= 1 && params.max_correction_px > 0,
             "RefinedFlow: half_window and max_iterations must be >= 1 and max_correction_px > 0");
-    require(params.smooth_sigma_px >= 0 && params.smooth_sigma_px <= 50,
-            "RefinedFlow: smooth_sigma_px must be in [0, 50] px, got " + std::to_string(params.smooth_sigma_px));
+    RefineImage::check_smooth_sigma("RefinedFlow", params.smooth_sigma_px);
   }
 
   void reset(const cv::Mat& first) {
