@@ -123,6 +123,7 @@ Args parse(int argc, char** argv) {
   a.dataset = pos[0];
   if (a.rejector.empty()) a.rejector = a.flow == "raft" ? "both" : "fransac";
   if (!a.refine_given) a.refine.mode = a.flow == "raft" ? "anchor-drop" : "off";
+  a.refine.check(cli, true, "");
   if (a.equalize < 0) a.equalize = a.flow == "klt";
   return a;
 }
@@ -174,6 +175,7 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
       const roft::flow::AnchorStats& as = tracker.flow().anchor_stats();
       anchor.anchored += as.anchored, anchor.reanchored += as.reanchored, anchor.started += as.started;
       anchor.dropped += as.dropped, anchor.drop_vetoed += as.drop_vetoed;
+      anchor.flat_dropped += as.flat_dropped, anchor.flat_vetoed += as.flat_vetoed;
     }
     for (const auto& o : f.features) track_len[o.id] = o.track_count;
     roft::examples::write_feature_rows(csv, e.t_ns, f);
@@ -203,8 +205,9 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
                 refine.diverged, refine.moved_too_far, refine.low_correlation);
   if constexpr (requires { tracker.flow().anchor_stats(); })
     std::printf("  anchor: %d corrected against their first patch, %d re-anchored, %d started; %d lost (no alignment "
-                "accepted them), %d kept by the veto\n",
-                anchor.anchored, anchor.reanchored, anchor.started, anchor.dropped, anchor.drop_vetoed);
+                "accepted them), %d kept by the veto; %d lost flat (too long without texture), %d of them kept by the veto\n",
+                anchor.anchored, anchor.reanchored, anchor.started, anchor.dropped, anchor.drop_vetoed, anchor.flat_dropped,
+                anchor.flat_vetoed);
 }
 
 template <class Camera, class Flow>

@@ -3,7 +3,7 @@
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
 //            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine off|on|drop|anchor|anchor-drop]
-//            [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F]
+//            [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F] [--refine-max-flat N]
 //            [--rejector kdtree|fransac|both] [--features] [--reanchor depth|point] [--init-frames window|all]
 //            [--replay FEATURES_CSV]
 //
@@ -83,7 +83,7 @@ namespace {
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
     "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor|anchor-drop]\n"
-    "                [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F]\n"
+    "                [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F] [--refine-max-flat N]\n"
     "                [--rejector kdtree|fransac|both] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
@@ -279,6 +279,8 @@ int main(int argc, char** argv) {
     else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
   }
+  o.refine.check(cli, o.tracker == "raft" && o.replay.empty(),
+                 o.replay.empty() ? "the refinement is the RAFT tracker's" : "--replay reads recorded tracks");
   if (!o.replay.empty()) o.tracker = "replay", o.refine.mode = "off";
   try {
     io::ReadPolicy policy;
@@ -373,7 +375,8 @@ int main(int argc, char** argv) {
                           {"refine_smooth_px", raft_refined ? o.refine.smooth_px : 0.0},
                           {"refine_noise", raft_refined && o.refine.noise},
                           {"refine_half_window", raft_refined ? o.refine.half_window : 0},
-                          {"refine_max_drop_fraction", raft_refined && o.refine.anchored() ? o.refine.max_drop_fraction : 0.0},
+                          {"refine_max_drop_fraction", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_drop_fraction : 0.0},
+                          {"refine_max_flat_frames", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_flat_frames : -1},
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},

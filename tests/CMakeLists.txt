@@ -141,6 +141,8 @@ if(TARGET roft_track)
   set_tests_properties(examples.roft_track.raft_paper PROPERTIES PASS_REGULAR_EXPRESSION "raft-small scale 0.5, 2 iterations, rejector kdtree: 3 frames")
   roft_cli_error_test(examples.roft_track.bad_refine 2 "--refine expects off, on, drop, anchor or anchor-drop, got 'yes'"
     "$<TARGET_FILE:roft_track> '${_v101}' --refine yes")
+  roft_cli_error_test(examples.roft_track.refine_option_without_refine 2 "--refine-window has no effect with --refine off"
+    "$<TARGET_FILE:roft_track> '${_v101}' --flow klt --refine-window 7")
   # The excerpt's cam1/data.csv names 20 images that are missing: one warning line for the file, with the count.
   add_test(NAME examples.roft_track.warnings
            COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --flow klt --frames 2 --no-images --out '${_tout}_warn' 2>&1 | tee '${_tout}_warn.log' && echo warning_lines=$(grep -c 'warning:' '${_tout}_warn.log')")
@@ -287,6 +289,13 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --refine-window 0")
   roft_cli_error_test(examples.roft_vio.bad_refine_max_drop 2 "--refine-max-drop expects a fraction in \\[0, 1\\], got '1.5'"
     "$<TARGET_FILE:roft_vio> --refine-max-drop 1.5")
+  roft_cli_error_test(examples.roft_vio.bad_refine_max_flat 2 "--refine-max-flat expects a number of frames in \\[-1, 1000\\] \\(-1: flat tracks kept\\), got '-2'"
+    "$<TARGET_FILE:roft_vio> --refine-max-flat -2")
+  # An option that cannot take effect is an error, not silently ignored.
+  roft_cli_error_test(examples.roft_vio.refine_option_on_klt 2 "--refine-window has no effect: the refinement is the RAFT tracker's"
+    "$<TARGET_FILE:roft_vio> --tracker klt --refine-window 7")
+  roft_cli_error_test(examples.roft_vio.refine_max_flat_without_drop 2 "--refine-max-flat has no effect with --refine anchor \\(it is anchor-drop's\\)"
+    "$<TARGET_FILE:roft_vio> --refine anchor --refine-max-flat 2")
   roft_cli_error_test(examples.roft_vio.bad_rejector 2 "--rejector expects kdtree, fransac or both, got 'ransac'"
     "$<TARGET_FILE:roft_vio> --rejector ransac")
   roft_cli_error_test(examples.roft_vio.bad_reanchor 2 "--reanchor expects depth or point, got 'anchor'"

@@ -25,7 +25,10 @@
   "                        off: the absolute gates of before; docs/frontend.md section 8)\n" \
   "  --refine-window H     the refinement's patch half size: (2H+1)^2 pixels, H in [1, 20] (default 5)\n" \
   "  --refine-max-drop F   with anchor-drop: when more than this fraction of a frame's points would be\n" \
-  "                        lost, none is (the frame is at fault; default 0.5; 1: never vetoed)\n"
+  "                        lost, none is (the frame is at fault; default 0.5; 1: never vetoed)\n" \
+  "  --refine-max-flat N   with anchor-drop: a track whose patch has been too flat to align for more than N\n" \
+  "                        consecutive frames is lost, unless more than the --refine-max-drop fraction of\n" \
+  "                        the frame's points are flat (default 3; -1: kept; docs/frontend.md section 9)\n"
 
 namespace roft::examples {
 
@@ -38,6 +41,9 @@ struct RefineOptions {
   bool noise = flow::RefineParams{}.estimate_noise;
   int half_window = flow::RefineParams{}.half_window;
   double max_drop_fraction = flow::AnchorParams{}.max_drop_fraction;
+  int max_flat_frames = flow::AnchorParams{}.max_flat_frames;
+  std::string first_given;        ///< the first --refine-* option given (not --refine itself); for check()
+  std::string first_anchor_drop;  ///< the first given of those only anchor-drop reads; for check()
 
   /// The usage lines of the options below (ROFT_REFINE_USAGE, a literal for the programs' usage texts).
   static constexpr const char* usage = ROFT_REFINE_USAGE;
@@ -56,9 +62,24 @@ struct RefineOptions {
       half_window = cli.number<int>(opt, value(), 1, 20, "an integer half size in [1, 20]");
     else if (opt == "--refine-max-drop")
       max_drop_fraction = cli.number<double>(opt, value(), 0.0, 1.0, "a fraction in [0, 1]");
+    else if (opt == "--refine-max-flat")
+      max_flat_frames = cli.number<int>(opt, value(), -1, 1000, "a number of frames in [-1, 1000] (-1: flat tracks kept)");
     else
       return false;
+    if (opt != "--refine" && first_given.empty()) first_given = opt;
+    if ((opt == "--refine-max-drop" || opt == "--refine-max-flat") && first_anchor_drop.empty()) first_anchor_drop = opt;
     return true;
+  }
+
+  /// A usage error for an option given that cannot take effect (nothing is silently ignored): any
+  /// --refine-* when the flow is not refined (`applies` false, `why` says why) or --refine is off;
+  /// --refine-max-drop / --refine-max-flat with a mode other than anchor-drop.
+  void check(const Cli& cli, bool applies, const std::string& why) const {
+    if (first_given.empty()) return;
+    if (!applies) cli.usage_error(first_given + " has no effect: " + why);
+    if (!refines()) cli.usage_error(first_given + " has no effect with --refine off");
+    if (!first_anchor_drop.empty() && mode != "anchor-drop")
+      cli.usage_error(first_anchor_drop + " has no effect with --refine " + mode + " (it is anchor-drop's)");
   }
 
   bool refines() const { return mode != "off"; }
@@ -75,6 +96,7 @@ struct RefineOptions {
   flow::AnchorParams anchor_params() const {
     flow::AnchorParams ap;
     ap.max_drop_fraction = max_drop_fraction;
+    ap.max_flat_frames = max_flat_frames;
     return ap;
   }
 
@@ -90,6 +112,10 @@ struct RefineOptions {
       std::snprintf(b, sizeof b, ", %dx%d patches", 2 * half_window + 1, 2 * half_window + 1), l += b;
     if (mode == "anchor-drop" && max_drop_fraction != flow::AnchorParams{}.max_drop_fraction)
       std::snprintf(b, sizeof b, ", drop veto above %g", max_drop_fraction), l += b;
+    if (mode == "anchor-drop" && max_flat_frames != flow::AnchorParams{}.max_flat_frames) {
+      if (max_flat_frames < 0) l += ", flat tracks kept";
+      else std::snprintf(b, sizeof b, ", flat tracks lost after %d frames", max_flat_frames), l += b;
+    }
     return l;
   }
 

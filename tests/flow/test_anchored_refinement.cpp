@@ -237,6 +237,76 @@ TEST_SUITE("frontend") {
     CHECK(err_rel < 0.35);
   }
 
+  // Points on a flat patch have only Base's estimate (docs/frontend.md section 9: dense flow drifts
+  // there). A scene textured on its left half, flat (128 DN and 1.5 DN of noise: a structure-tensor
+  // eigenvalue about 1.1 DN^2/px^2 against the gate's 4) on its right, moving 0.37 px per frame;
+  // Base's estimate is 0.3 px off every frame. With drop_untrusted the 4 flat points of 10 live
+  // max_flat_frames (3) frames and are lost at the 4th; the 6 textured ones stay. When every point is
+  // flat (a textureless scene: more than max_drop_fraction of the frame) none is lost, and with
+  // max_flat_frames = -1 the flat ones are kept.
+  TEST_CASE("AnchoredFlow with drop_untrusted: a track flat for more than max_flat_frames frames is lost, unless the frame's veto keeps it") {
+    auto half_flat = [](double sx, std::mt19937& rng, bool all_flat) {
+      std::normal_distribution<double> noise(0.0, 1.5);
+      cv::Mat m(140, 200, CV_8UC1);
+      for (int y = 0; y < 140; ++y)
+        for (int x = 0; x < 200; ++x)
+          m.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(
+              (x < 100 && !all_flat ? texture(x - sx, y, 0) : 128.0) + noise(rng));
+      return m;
+    };
+    // Runs `frames` frames; per frame, how many of the points are still tracked, and the last stats.
+    auto run = [&](bool all_flat, const AnchorParams& ap, int frames, AnchorStats& last) {
+      FixedFlow base;
+      base.d = {0.37f + 0.3f, 0.0f};
+      RefineParams rp;
+      rp.drop_untrusted = true;
+      AnchoredFlow<FixedFlow> flow(base, rp, ap);
+      std::mt19937 rng(5);
+      flow.reset(half_flat(0, rng, all_flat));
+      std::vector<Eigen::Vector2f> q;
+      for (int i = 0; i < 6; ++i) q.push_back({20.0f + 12 * i, 35.0f + 14 * i});  // textured half
+      for (int i = 0; i < 4; ++i) q.push_back({125.0f + 15 * i, 40.0f + 18 * i});  // flat half
+      std::vector<int> alive;
+      for (int k = 1; k <= frames; ++k) {
+        std::vector<Eigen::Vector2f> out(q.size());
+        std::vector<std::uint8_t> ok(q.size());
+        flow.track(half_flat(0.37 * k, rng, all_flat), q, out, ok);
+        std::vector<Eigen::Vector2f> kept;
+        for (std::size_t i = 0; i < q.size(); ++i)
+          if (ok[i]) kept.push_back(q[i] + out[i]);
+        q = kept;
+        alive.push_back(static_cast<int>(q.size()));
+        last = flow.anchor_stats();
+      }
+      return alive;
+    };
+    AnchorStats last;
+    const std::vector<int> alive = run(false, {}, 6, last);
+    CHECK(alive == std::vector<int>{10, 10, 10, 6, 6, 6});
+    CHECK(last.anchored == 6);
+    AnchorStats at4;
+    run(false, {}, 4, at4);
+    CHECK(at4.flat_dropped == 4);
+    CHECK(at4.flat_vetoed == 0);
+    // Textureless: all 10 flat, more than max_drop_fraction of the frame: the veto keeps them.
+    const std::vector<int> textureless = run(true, {}, 6, last);
+    CHECK(textureless.back() == 10);
+    CHECK(last.flat_vetoed == 10);
+    CHECK(last.flat_dropped == 0);
+    AnchorParams keep;
+    keep.max_flat_frames = -1;
+    CHECK(run(false, keep, 6, last).back() == 10);
+    CHECK(last.flat_dropped + last.flat_vetoed == 0);
+    AnchorParams immediately;
+    immediately.max_flat_frames = 0;
+    CHECK(run(false, immediately, 2, last) == std::vector<int>{6, 6});
+    // The veto is against the frame's flat points: at max_drop_fraction 0.3 the 4 of 10 are most, and kept.
+    AnchorParams low_veto;
+    low_veto.max_drop_fraction = 0.3;
+    CHECK(run(false, low_veto, 6, last).back() == 10);
+    CHECK(last.flat_vetoed == 4);
+  }
+
   TEST_CASE("align_template refuses a template of the wrong size, naming both sizes") {
     std::mt19937 rng(5);
     const RefineImage img(render(0, 0, rng));

@@ -225,7 +225,7 @@ TEST_SUITE("frontend") {
     }
     SUBCASE("a negative, huge or non-finite sigma is an error naming the parameter") {
       CHECK_THROWS_WITH(RefineImage(render(0, 0), -1.0), doctest::Contains("smooth_sigma_px"));
-      CHECK_THROWS_WITH(RefineImage(render(0, 0), 1e12), doctest::Contains("smooth_sigma_px"));
+      CHECK_THROWS_WITH(RefineImage(render(0, 0), 1e12), doctest::Contains("smooth_sigma_px must be in [0, 50] px, got 1e+12"));
       CHECK_THROWS_WITH(RefineImage(render(0, 0), std::nan("")), doctest::Contains("smooth_sigma_px"));
       RefineParams bad;
       bad.smooth_sigma_px = -0.5;

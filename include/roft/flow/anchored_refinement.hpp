@@ -17,6 +17,12 @@
 // fails or the track has none); a flat or border point keeps its estimate as in RefinedFlow. When
 // more than anchor.max_drop_fraction of the frame's tracked points would be lost, none is: they keep
 // the flow's estimate and are anchored again (a blurred or noisy frame, not bad points).
+// A track whose patch is flat (too little texture for either alignment: RefineOutcome::flat) has only
+// Base's estimate, and dense flow drifts there (docs/frontend.md section 9: on the renders such points
+// err 2.2-11 px median against 0.3-0.4 px for the textured ones): with refine.drop_untrusted, a track
+// flat for more than anchor.max_flat_frames consecutive frames is lost as well, unless more than
+// anchor.max_drop_fraction of the frame's tracked points are flat, however long (a textureless scene,
+// or a frame gone dark: the flow's estimate is all there is).
 // When the anchor no longer aligns (the view changed too much: perspective, scale, occlusion), the
 // track is re-anchored on its current patch in the next image at d1, and the correction starts again
 // from there. A track is recognized from call to call by its position: a query equal, bit for bit, to
@@ -48,7 +54,13 @@ struct AnchorParams {
   double min_ncc = 0.85;           ///< zero-mean NCC of the anchor patch and the aligned patch
   /// With drop_untrusted: when more than this fraction of a frame's tracked points would be lost,
   /// none is (they keep the flow's estimate): the frame is at fault, not the points.
+  /// Also the veto of max_flat_frames, counted against the frame's flat points.
   double max_drop_fraction = 0.5;
+  /// With drop_untrusted: a track whose patch has been flat (no texture to refine or anchor it) for
+  /// more than this many consecutive frames is lost, unless more than max_drop_fraction of the frame's
+  /// tracked points are flat, for any number of frames; negative: flat tracks are kept (as before
+  /// 2026-12-21).
+  int max_flat_frames = 3;
 };
 
 /// Per frame: how many tracked points the anchor corrected, how many were re-anchored, how many new.
@@ -56,6 +68,8 @@ struct AnchorStats {
   int anchored = 0, reanchored = 0, started = 0;
   int dropped = 0;                ///< lost: neither the step nor the anchor accepted them (drop_untrusted)
   int drop_vetoed = 0;            ///< would have been lost, but were more than max_drop_fraction of the frame
+  int flat_dropped = 0;           ///< lost: flat for more than max_flat_frames frames (drop_untrusted)
+  int flat_vetoed = 0;            ///< would have been lost so, but the frame's veto kept them
   double mean_correction_px = 0;  ///< |d - d1| over the anchored points
 };
 
@@ -71,7 +85,7 @@ class AnchoredFlow {
 
   void reset(const cv::Mat& first) {
     refined_.reset(first);
-    anchors_.clear();
+    tracks_.clear();
   }
 
   void track(const cv::Mat& next, std::span<const Eigen::Vector2f> queries, std::span<Eigen::Vector2f> flow,
@@ -83,58 +97,73 @@ class AnchoredFlow {
     RefineParams ap = refined_.frame_params();  // noise_dn as the step used it
     ap.max_correction_px = anchor_.max_correction_px;
     ap.min_ncc = anchor_.min_ncc;
-    std::unordered_map<std::uint64_t, Eigen::VectorXd> next_anchors;
-    next_anchors.reserve(queries.size());
+    std::unordered_map<std::uint64_t, Track> next_tracks;
+    next_tracks.reserve(queries.size());
     double corrected = 0;
     const std::span<const RefineOutcome> step = refined_.last_outcomes();
-    doubtful_.clear();
-    int tracked = 0;
+    pending_.clear();
+    int tracked = 0, doubtful = 0, flat = 0;  // flat: now, for any number of frames
     for (std::size_t i = 0; i < queries.size(); ++i) {
       if (!ok[i]) continue;
       ++tracked;
       const Eigen::Vector2d q = queries[i].cast<double>();
       Eigen::Vector2d d = flow[i].cast<double>();
-      Eigen::VectorXd T;
-      bool have = false;
-      const auto it = anchors_.find(key(queries[i]));
-      const bool known = it != anchors_.end();
-      if (known) {
-        const RefineResult r = align_template(it->second, cur, q, d, ap);
+      Track t;
+      const auto it = tracks_.find(key(queries[i]));
+      const bool known = it != tracks_.end();
+      const bool had_anchor = known && it->second.T.size() > 0;
+      bool aligned = false;
+      if (had_anchor) {
+        const RefineResult r = align_template(it->second.T, cur, q, d, ap);
         if (r.outcome == RefineOutcome::refined) {
           corrected += (r.d - d).norm();
           d = r.d;
-          T = std::move(it->second);
-          have = true;
+          t.T = std::move(it->second.T);
+          aligned = true;
           ++stats_.anchored;
         }
       }
-      if (!have) {  // a new track, or the view moved on: anchor (again) on the current patch
-        have = known ? sample_template(cur, q + d, refine_, T) == RefineOutcome::refined
-                     : sample_template(prev, q, refine_, T) == RefineOutcome::refined;
+      if (!aligned) {  // a new track (or one without an anchor), or the view moved on: anchor (again)
+        const bool have = had_anchor ? sample_template(cur, q + d, refine_, t.T) == RefineOutcome::refined
+                                     : sample_template(prev, q, refine_, t.T) == RefineOutcome::refined;
+        if (!have) t.T.resize(0);
         if (refine_.drop_untrusted && untrusted(step[i])) {  // neither the step nor the anchor vouches for it
-          doubtful_.push_back({i, known, have, std::move(T)});
+          pending_.push_back({i, had_anchor, false, std::move(t)});
+          ++doubtful;
           continue;
         }
-        ++(known ? stats_.reanchored : stats_.started);
+        t.flat_frames = step[i] == RefineOutcome::flat ? (known ? it->second.flat_frames : 0) + 1 : 0;
+        flat += t.flat_frames > 0;
+        if (refine_.drop_untrusted && anchor_.max_flat_frames >= 0 && t.flat_frames > anchor_.max_flat_frames) {
+          flow[i] = d.cast<float>();
+          pending_.push_back({i, had_anchor, true, std::move(t)});
+          continue;
+        }
+        ++(had_anchor ? stats_.reanchored : stats_.started);
       }
       flow[i] = d.cast<float>();
-      if (have) next_anchors.emplace(key(queries[i] + flow[i]), std::move(T));
+      next_tracks.emplace(key(queries[i] + flow[i]), std::move(t));
     }
-    // The doubtful points are lost, unless they are most of the frame's: then the frame (blur, noise,
-    // a sudden change) is at fault rather than the points, and they keep the flow's estimate and are
-    // anchored again, as without drop_untrusted.
-    if (static_cast<double>(doubtful_.size()) <= anchor_.max_drop_fraction * tracked) {
-      for (const Doubtful& p : doubtful_) ok[p.i] = 0;
-      stats_.dropped = static_cast<int>(doubtful_.size());
-    } else {
-      stats_.drop_vetoed = static_cast<int>(doubtful_.size());
-      for (Doubtful& p : doubtful_) {
-        ++(p.known ? stats_.reanchored : stats_.started);
-        if (p.have) next_anchors.emplace(key(queries[p.i] + flow[p.i]), std::move(p.T));
+    // The doubtful points are lost, unless they are most of the frame's: then the frame (blur, noise, a
+    // sudden change) is at fault rather than the points, and they keep the flow's estimate and are
+    // anchored again, as without drop_untrusted. The long-flat ones likewise, unless most of the
+    // frame's points are flat (a textureless scene, darkness); counted over all the flat ones, however
+    // long, or a dark stretch would lose its tracks in staggered turns, each under the fraction
+    // (docs/frontend.md section 9).
+    const double bound = anchor_.max_drop_fraction * tracked;
+    const bool veto_doubtful = doubtful > bound, veto_flat = flat > bound;
+    for (Pending& p : pending_) {
+      const bool veto = p.flat ? veto_flat : veto_doubtful;
+      ++(veto ? (p.flat ? stats_.flat_vetoed : stats_.drop_vetoed) : (p.flat ? stats_.flat_dropped : stats_.dropped));
+      if (!veto) {
+        ok[p.i] = 0;
+        continue;
       }
+      ++(p.had_anchor ? stats_.reanchored : stats_.started);
+      next_tracks.emplace(key(queries[p.i] + flow[p.i]), std::move(p.track));
     }
     stats_.mean_correction_px = stats_.anchored > 0 ? corrected / stats_.anchored : 0.0;
-    anchors_ = std::move(next_anchors);
+    tracks_ = std::move(next_tracks);
   }
 
   /// The frame-to-frame refinement's outcomes (RefinedFlow's) and the anchor's, for the last frame.
@@ -156,15 +185,22 @@ class AnchoredFlow {
   RefinedFlow<Base> refined_;
   RefineParams refine_;
   AnchorParams anchor_;
-  std::unordered_map<std::uint64_t, Eigen::VectorXd> anchors_;
-  AnchorStats stats_;
-  /// A point neither alignment accepted, with the template it would be anchored on if kept.
-  struct Doubtful {
-    std::size_t i;
-    bool known, have;
+  /// A track's state between frames: its anchor patch (empty: none, the patch was flat or left the
+  /// image) and for how many consecutive frames its patch has been flat.
+  struct Track {
     Eigen::VectorXd T;
+    int flat_frames = 0;
   };
-  std::vector<Doubtful> doubtful_;
+  std::unordered_map<std::uint64_t, Track> tracks_;
+  AnchorStats stats_;
+  /// A point to be lost unless the frame's veto keeps it (neither alignment accepted it, or `flat`: it
+  /// has been flat for too long), with the track state it keeps if it is kept.
+  struct Pending {
+    std::size_t i;
+    bool had_anchor, flat;
+    Track track;
+  };
+  std::vector<Pending> pending_;
 };
 
 }  // namespace roft::flow

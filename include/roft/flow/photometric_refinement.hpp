@@ -33,6 +33,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <span>
 #include <string>
 #include <utility>
@@ -53,7 +54,8 @@ struct RefineParams {
   double min_eigenvalue = 4.0;      ///< smallest structure-tensor eigenvalue per pixel (DN^2 / px^2)
   double min_ncc = 0.8;             ///< zero-mean NCC of the aligned patches
   /// Report a point whose refinement diverged, moved too far or correlates poorly as lost (ok = 0)
-  /// instead of keeping Base's estimate; flat and out-of-image points keep Base's estimate either way.
+  /// instead of keeping Base's estimate; flat and out-of-image points keep Base's estimate either way
+  /// (AnchoredFlow, which follows tracks, also loses those flat for too long: AnchorParams::max_flat_frames).
   bool drop_untrusted = false;
   /// RefinedFlow / AnchoredFlow: the sigma (px, 0 = none, at most 50) of a Gaussian pre-smoothing of
   /// the images they prepare (RefineImage(img, sigma)); refine_point and align_template take the
@@ -156,8 +158,10 @@ struct RefineImage {
   }
   /// Throws roft::Error naming `who` unless sigma is in [0, max_smooth_sigma_px] (NaN included).
   static void check_smooth_sigma(const char* who, double sigma) {
-    require(sigma >= 0 && sigma <= max_smooth_sigma_px,
-            std::string(who) + ": smooth_sigma_px must be in [0, 50] px, got " + std::to_string(sigma));
+    if (sigma >= 0 && sigma <= max_smooth_sigma_px) return;
+    char range[96];
+    std::snprintf(range, sizeof range, ": smooth_sigma_px must be in [0, %g] px, got %g", max_smooth_sigma_px, sigma);
+    throw Error(std::string(who) + range);
   }
   int width() const { return intensity.cols; }
   int height() const { return intensity.rows; }
