@@ -88,6 +88,16 @@ void BM_EstimateNoise(benchmark::State& state) {
 }
 BENCHMARK(BM_EstimateNoise)->Unit(benchmark::kMillisecond);
 
+/// FeatureTracker's hold test (TrackerParams::hold_contrast_dn): the noise estimate and the contrast
+/// above it, once per frame.
+void BM_HoldTest(benchmark::State& state) {
+  const Pair& p = pair();
+  double c = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(c = roft::flow::image_contrast_dn(p.b, roft::flow::estimate_noise_dn(p.b)));
+  state.counters["contrast_dn"] = c;
+}
+BENCHMARK(BM_HoldTest)->Unit(benchmark::kMillisecond);
+
 void BM_RefinedFlowOverhead150(benchmark::State& state) {
   const Pair& p = pair();
   const roft::flow::RefineImage prev(p.a);

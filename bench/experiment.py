@@ -11,7 +11,8 @@
 For every seed, trajectory and preset it renders the sequence if it is missing (roft_simulate
 --preset P --trajectory tests/data/euroc/groundtruth/SEQ.csv --seed S --duration D --depth on),
 runs roft_vio with each tracker (raft: roft_vio's default RAFT tracker, the paper's with the anchored
-refinement under noise-relative gates, long-flat tracks lost, and KD-tree + F-RANSAC rejection;
+refinement under noise-relative gates, long-flat tracks lost, KD-tree + F-RANSAC rejection, and frames
+with less than 2 DN of contrast above the noise held; raft-nohold: the default before the hold, every frame tracked (--hold-contrast 0);
 raft-flatkept: the default before the flat-track bound, flat tracks kept (--refine-max-flat -1);
 raft-abs: raft-flatkept with the gates absolute (--refine-noise off), the default before 2026-12-21; raft-paper: the paper's RAFT tracker, RAFT-small
 at scale 0.5 with 6 iterations and the KD-tree rejector; raft-refined: raft-paper with
@@ -48,19 +49,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # bench/track_vs_truth
 ROOT = Path(__file__).resolve().parent.parent
 TRACKERS = {
     "raft": ["--tracker", "raft"],  # roft_vio's default RAFT tracker
+    # the default before the hold of information-free frames (docs/frontend.md section 10): every frame tracked
+    "raft-nohold": ["--tracker", "raft", "--hold-contrast", "0"],
     # the default before the flat-track bound (2026-12-21, docs/frontend.md section 9): flat tracks kept
-    "raft-flatkept": ["--tracker", "raft", "--refine-max-flat", "-1"],
+    "raft-flatkept": ["--tracker", "raft", "--refine-max-flat", "-1", "--hold-contrast", "0"],
     # the default before 2026-12-21: the refinement's gates absolute (docs/frontend.md section 8)
-    "raft-abs": ["--tracker", "raft", "--refine-noise", "off", "--refine-max-flat", "-1"],
-    "raft-paper": ["--tracker", "raft", "--refine", "off", "--rejector", "kdtree"],
-    "raft-refined": ["--tracker", "raft", "--refine", "on", "--rejector", "kdtree", "--refine-noise", "off"],
+    "raft-abs": ["--tracker", "raft", "--refine-noise", "off", "--refine-max-flat", "-1", "--hold-contrast", "0"],
+    "raft-paper": ["--tracker", "raft", "--refine", "off", "--rejector", "kdtree", "--hold-contrast", "0"],
+    "raft-refined": ["--tracker", "raft", "--refine", "on", "--rejector", "kdtree", "--refine-noise", "off", "--hold-contrast", "0"],
     # raft-abs with the refinement on sigma 1 px smoothed images (docs/frontend.md section 7)
-    "raft-smooth": ["--tracker", "raft", "--refine-smooth", "1", "--refine-noise", "off", "--refine-max-flat", "-1"],
+    "raft-smooth": ["--tracker", "raft", "--refine-smooth", "1", "--refine-noise", "off", "--refine-max-flat", "-1",
+                    "--hold-contrast", "0"],
     # raft-flatkept with KLT's 21x21 patches
-    "raft-21": ["--tracker", "raft", "--refine-noise", "on", "--refine-window", "10", "--refine-max-flat", "-1"],
+    "raft-21": ["--tracker", "raft", "--refine-noise", "on", "--refine-window", "10", "--refine-max-flat", "-1",
+                "--hold-contrast", "0"],
     "klt": ["--tracker", "klt"],
 }
-LABELS = {"raft": "RAFT (roft)", "raft-flatkept": "RAFT (roft), flat tracks kept",
+LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracked", "raft-flatkept": "RAFT (roft), flat tracks kept",
           "raft-abs": "RAFT (roft), absolute gates", "raft-paper": "RAFT (paper)",
           "raft-refined": "RAFT refined", "raft-smooth": "RAFT (roft), smoothed", "raft-21": "RAFT (roft), 21x21",
           "klt": "KLT"}

@@ -48,6 +48,8 @@ const char* kUsage =
     "  --min-dist D             minimum feature distance, pixels (default 30)\n"
     "  --equalize on|off        CLAHE before tracking (default: on with klt, off with raft)\n"
     "  --fb on|off              KLT forward-backward check (default off)\n"
+    "  --hold-contrast DN       hold frames whose contrast above the noise is below DN grey levels (no flow,\n"
+    "                           no features; default 2 with raft, 0 = off with klt; docs/frontend.md)\n"
     "The refinement of the flow's points (default: anchor-drop with raft, off with klt; docs/frontend.md):\n"
     ROFT_REFINE_USAGE
     "  --frames N               stop after N frames (default: all)\n"
@@ -61,6 +63,7 @@ struct Args {
   int iters = 6, max_cnt = 150, frames = -1, threads = 0;
   double min_dist = 30;
   int equalize = -1;  // -1: by backend
+  double hold_contrast_dn = -1;  // -1: by backend (raft 2, klt 0)
   bool fb = false, images = true;
   roft::examples::RefineOptions refine;  // --refine, --refine-*
   bool refine_given = false;             // --refine given (else: by backend)
@@ -105,6 +108,8 @@ Args parse(int argc, char** argv) {
       a.equalize = cli.onoff(s, value());
     } else if (s == "--fb") {
       a.fb = cli.onoff(s, value());
+    } else if (s == "--hold-contrast") {
+      a.hold_contrast_dn = cli.number<double>(s, value(), 0.0, 255.0, "a contrast in DN in [0, 255]");
     } else if (a.refine.parse(cli, s, value)) {
       a.refine_given = a.refine_given || s == "--refine";
     } else if (s == "--frames") {
@@ -125,6 +130,7 @@ Args parse(int argc, char** argv) {
   if (!a.refine_given) a.refine.mode = a.flow == "raft" ? "anchor-drop" : "off";
   a.refine.check(cli, true, "");
   if (a.equalize < 0) a.equalize = a.flow == "klt";
+  if (a.hold_contrast_dn < 0) a.hold_contrast_dn = a.flow == "raft" ? 2.0 : 0.0;
   return a;
 }
 
@@ -146,6 +152,7 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
   std::map<int, int> track_len;  // id -> frames seen
   roft::frontend::FeatureFrame prev;
   roft::frontend::TrackerStats lost{};  // summed over the frames
+  int held = 0;                         // frames held (--hold-contrast)
   roft::flow::RefineStats refine{};     // with --refine: the refinement's outcomes, summed
   roft::flow::AnchorStats anchor{};     // with --refine anchor / anchor-drop: the anchor's, summed
   for (int k = 0; k < n; ++k) {
@@ -164,6 +171,7 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
     lost.too_close += st.too_close;
     lost.outside_mask += st.outside_mask;
     lost.detected += st.detected;
+    held += st.held;
     if constexpr (requires { tracker.flow().last_stats(); }) {
       const roft::flow::RefineStats& rs = tracker.flow().last_stats();
       refine.mean_correction_px += rs.mean_correction_px * rs.refined;
@@ -184,7 +192,7 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
       if (!cv::imwrite(png, roft::frontend::draw_tracks(img, f, k ? &prev : nullptr)))
         throw roft::Error(png + ": cannot write PNG");
     }
-    prev = std::move(f);
+    if (!st.held) prev = std::move(f);  // a held frame's successor continues the last frame tracked
     bar.tick(k + 1);
   }
   if (!csv) throw roft::Error(csv_path + ": write failed");
@@ -195,9 +203,9 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
               label.c_str(), n, n ? double(alive_sum) / n : 0.0, track_len.empty() ? 0.0 : len_sum / track_len.size(),
               track_len.size(), n ? 1e3 * track_secs / n : 0.0, omp_get_max_threads(), csv_path.c_str());
   std::printf("  features ended: %d lost by the flow, %d left the image, %d not undistortable, %d rejected, %d too close to "
-              "a longer track, %d outside the mask; %d detected\n",
+              "a longer track, %d outside the mask; %d detected; %d frame(s) held (--hold-contrast %g)\n",
               lost.lost_by_flow, lost.left_image, lost.not_undistorted, lost.rejected, lost.too_close, lost.outside_mask,
-              lost.detected);
+              lost.detected, held, a.hold_contrast_dn);
   if constexpr (requires { tracker.flow().last_stats(); })
     std::printf("  refinement (frame to frame): %d refined (mean correction %.3f px); not refined: %d outside, %d flat "
                 "(the flow's estimate kept), %d diverged, %d moved too far, %d low correlation (kept, or lost with drop)\n",
@@ -218,6 +226,7 @@ void with_rejector_on(Flow flow, const Camera& cam, const roft::io::CameraStream
   p.max_cnt = a.max_cnt;
   p.min_dist = a.min_dist;
   p.equalize = a.equalize != 0;
+  p.hold_contrast_dn = a.hold_contrast_dn;
   auto go = [&](auto rejector) {
     FeatureTracker<Flow, decltype(rejector), GfttDetector, Camera> t(std::move(flow), std::move(rejector), GfttDetector{},
                                                                      cam, p);

@@ -4,20 +4,26 @@
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
 //            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine off|on|drop|anchor|anchor-drop]
 //            [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F] [--refine-max-flat N]
-//            [--rejector kdtree|fransac|both] [--features] [--reanchor depth|point] [--init-frames window|all]
-//            [--replay FEATURES_CSV]
+//            [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features] [--reanchor depth|point]
+//            [--init-frames window|all] [--replay FEATURES_CSV]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
 // 0.5, 6 iterations, anchored refinement dropping what neither alignment accepts, KD-tree then
-// F-RANSAC rejection; the paper's tracker is --refine off --rejector kdtree), out = roft_vio_out. The KLT tracker is VINS-Mono's front end
+// F-RANSAC rejection, frames without information held; the paper's tracker is --refine off --rejector kdtree
+// --hold-contrast 0), out = roft_vio_out. The KLT tracker is VINS-Mono's front end
 // (CLAHE as the config's `equalize`, 21x21 pyramidal KLT, fundamental-matrix RANSAC at F_threshold).
 // --publish-hz: frames per second handed to the estimator (default: the config's `freq`; 0: all).
 // --refine on|drop: RAFT's points refined on the full-resolution images (flow::RefinedFlow, roft's
 // addition to the paper's tracker); anchor: also aligned against each track's first patch, so that
 // the frame-to-frame errors do not accumulate (flow::AnchoredFlow); anchor-drop (the default): a
 // point that neither alignment accepts is lost. --rejector: the KD-tree motion test (the paper's),
-// VINS-Mono's fundamental-matrix RANSAC, or both in sequence (the default); docs/frontend.md section 6. --features: also write every frame's feature message.
+// VINS-Mono's fundamental-matrix RANSAC, or both in sequence (the default); docs/frontend.md section 6.
+// --hold-contrast DN: a frame whose contrast above its noise is below DN grey levels is held (no flow,
+// no feature; the next frame is tracked from the last one not held; frontend::TrackerParams::
+// hold_contrast_dn): default 2 for RAFT (less than a bit of the scene left, as with the lights off),
+// 0 (off) for KLT, as VINS-Mono; docs/frontend.md section 10. A frame without features never reaches the estimator
+// (pipeline::Odometry). --features: also write every frame's feature message.
 // --reanchor: what a feature keeps when its anchor frame is marginalized (estimator::FeatureManagerOptions::
 // reanchor): its depth on the next frame's ray (VINS-Mono, the default) or its estimated point.
 // --init-frames: the frames the initialization's visual-inertial alignment runs over
@@ -37,7 +43,8 @@
 //                       solve_reprojection_px (median reprojection error after it, px at focal 460),
 //                       solve_imu_chi2 (largest IMU-factor r^T r after it),
 //                       solve_depth_m (median depth of the solved features after it, m),
-//                       solve_long_tracks (the frame's features with >= 4 observations in the window)
+//                       solve_long_tracks (the frame's features with >= 4 observations in the window),
+//                       held (1: the tracker held the frame, --hold-contrast)
 //   events.txt          initialization attempts, resets, dropped frames
 //   features.csv        with --features: timestamp_ns,id,u,v,x,y,vx,vy,track_count per feature per frame
 //   with ground truth:  metrics.json (ATE SE3 and RPE delta 1 frame, evo's definitions),
@@ -84,7 +91,7 @@ const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
     "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor|anchor-drop]\n"
     "                [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F] [--refine-max-flat N]\n"
-    "                [--rejector kdtree|fransac|both] [--features]\n"
+    "                [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
@@ -98,7 +105,10 @@ const char* kUsage =
     ROFT_REFINE_USAGE
     "  --rejector R      RAFT's outlier rejector: kdtree (the paper's), fransac (VINS-Mono's fundamental-\n"
     "                    matrix RANSAC at the config's F_threshold) or both (default: KD-tree, then F-RANSAC)\n"
-    "                    (the paper's RAFT tracker: --refine off --rejector kdtree)\n"
+    "                    (the paper's RAFT tracker: --refine off --rejector kdtree --hold-contrast 0)\n"
+    "  --hold-contrast DN  hold a frame whose contrast above its noise is below DN grey levels: no flow,\n"
+    "                    no features, tracked on from the last frame not held (default: 2 for raft,\n"
+    "                    less than a bit of the scene left; 0, off, for klt as in VINS-Mono)\n"
     "  --features        also write DIR/features.csv (every frame's feature message)\n"
     "  --reanchor R      depth (default, VINS-Mono) or point: what a feature keeps when its anchor frame\n"
     "                    is marginalized (docs/estimator.md)\n"
@@ -115,6 +125,7 @@ struct Options {
   int iters = 6;
   examples::RefineOptions refine;      // RAFT's refinement (--refine, --refine-*)
   std::string rejector = "both";       // RAFT's: kdtree, fransac or both
+  double hold_contrast_dn = -1;        // --hold-contrast; < 0: the tracker's default (RAFT 2, KLT 0)
   bool features = false;
   estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
   bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
@@ -125,8 +136,11 @@ template <class Tracker>
 struct RecordingTracker {
   Tracker& tracker;
   std::ofstream* csv = nullptr;
+  std::vector<std::uint8_t> held;  // per frame: the tracker held it (TrackerParams::hold_contrast_dn)
   frontend::FeatureFrame track(std::int64_t t_ns, const cv::Mat& img) {
     frontend::FeatureFrame f = tracker.track(t_ns, img);
+    if constexpr (requires { tracker.stats().held; }) held.push_back(tracker.stats().held);
+    else held.push_back(0);
     if (csv) examples::write_feature_rows(*csv, t_ns, f);
     return f;
   }
@@ -148,6 +162,7 @@ struct Result {
   std::vector<estimator::State> states;
   std::vector<estimator::Event> events;
   std::vector<pipeline::FrameRecord> records;
+  std::vector<std::uint8_t> held;  // per record
   double wall_s = 0;
 };
 
@@ -166,7 +181,7 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
     require(static_cast<bool>(csv), o.out + "/features.csv: cannot write");
     csv << examples::kFeaturesCsvHeader;
   }
-  RecordingTracker<Tracker> tracker{raw_tracker, o.features ? &csv : nullptr};
+  RecordingTracker<Tracker> tracker{raw_tracker, o.features ? &csv : nullptr, {}};
   pipeline::Odometry odo(tracker, est, op);
   const auto& images = ds.cameras[0].images;
   const int n = std::min<int>(o.frames, static_cast<int>(images.size()));
@@ -194,6 +209,7 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.events = est.events();
   r.records = odo.records();
+  r.held = tracker.held;
   return r;
 }
 
@@ -229,11 +245,13 @@ void write_outputs(const Result& r, const io::EurocDataset& ds, const Options& o
   }
   {
     std::ofstream f(o.out + "/frames.csv");
-    f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms,solve_features,solve_reprojection_px,solve_imu_chi2,solve_depth_m,solve_long_tracks\n";
-    for (const auto& k : r.records)
+    f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms,solve_features,solve_reprojection_px,solve_imu_chi2,solve_depth_m,solve_long_tracks,held\n";
+    for (std::size_t i = 0; i < r.records.size(); ++i) {
+      const auto& k = r.records[i];
       f << k.t_ns << ',' << k.features << ',' << k.published << ',' << k.estimated << ',' << k.track_ms << ','
         << k.estimate_ms << ',' << k.solve_features << ',' << k.solve_reprojection_px << ','
-        << k.solve_imu_chi2 << ',' << k.solve_depth_m << ',' << k.solve_long_tracks << '\n';
+        << k.solve_imu_chi2 << ',' << k.solve_depth_m << ',' << k.solve_long_tracks << ',' << int(r.held[i]) << '\n';
+    }
   }
   {
     std::ofstream f(o.out + "/events.txt");
@@ -272,6 +290,7 @@ int main(int argc, char** argv) {
     else if (s == "--rejector")
       o.rejector = cli.choice<std::string>(s, value(), {{"kdtree", "kdtree"}, {"fransac", "fransac"}, {"both", "both"}});
     else if (s == "--features") o.features = true;
+    else if (s == "--hold-contrast") o.hold_contrast_dn = cli.number<double>(s, value(), 0.0, 255.0, "a contrast in DN in [0, 255]");
     else if (s == "--reanchor") {
       using R = estimator::FeatureManagerOptions::Reanchor;
       o.reanchor = cli.choice<R>(s, value(), {{"depth", R::KeepDepth}, {"point", R::KeepPoint}});
@@ -281,7 +300,10 @@ int main(int argc, char** argv) {
   }
   o.refine.check(cli, o.tracker == "raft" && o.replay.empty(),
                  o.replay.empty() ? "the refinement is the RAFT tracker's" : "--replay reads recorded tracks");
+  if (!o.replay.empty() && o.hold_contrast_dn >= 0)
+    cli.usage_error("--hold-contrast has no effect: --replay reads recorded tracks");
   if (!o.replay.empty()) o.tracker = "replay", o.refine.mode = "off";
+  if (o.hold_contrast_dn < 0) o.hold_contrast_dn = o.tracker == "raft" ? 2.0 : 0.0;
   try {
     io::ReadPolicy policy;
     std::vector<std::string> warnings;
@@ -299,6 +321,7 @@ int main(int argc, char** argv) {
     frontend::TrackerParams tp;
     tp.max_cnt = cfg.max_cnt;
     tp.min_dist = cfg.min_dist;
+    tp.hold_contrast_dn = o.hold_contrast_dn;
     Result r;
     if (!o.replay.empty()) {
       ReplayTracker t{examples::read_feature_csv(o.replay)};
@@ -347,13 +370,14 @@ int main(int argc, char** argv) {
         std::printf("  %.2f s  %s: %s\n", 1e-9 * static_cast<double>(e.t_ns - t0), kind_name(e.kind), e.what.c_str());
     }
     double track = 0, estimate = 0;
-    int published = 0;
+    int published = 0, held = 0;
     for (const auto& k : r.records) track += k.track_ms, estimate += k.estimate_ms, published += k.published;
+    for (const std::uint8_t h : r.held) held += h;
     const double nrec = std::max<double>(1, static_cast<double>(r.records.size()));
     std::printf("roft_vio: %zu images in %.1f s (%.1f frames/s): tracking %.1f ms/frame, estimator %.1f ms per "
-                "published frame (%d published); %zu poses, %d initialization(s), %d reset(s), %d dropped frame(s)\n",
+                "published frame (%d published, %d held); %zu poses, %d initialization(s), %d reset(s), %d dropped frame(s)\n",
                 r.records.size(), r.wall_s, static_cast<double>(r.records.size()) / r.wall_s, track / nrec,
-                estimate / std::max(published, 1), published, r.states.size(), inits, resets, dropped);
+                estimate / std::max(published, 1), published, held, r.states.size(), inits, resets, dropped);
     std::printf("roft_vio: wrote %s/{trajectory.tum, trajectory.csv, frames.csv, events.txt}\n", o.out.c_str());
     if (r.states.empty()) {
       std::fprintf(stderr, "roft_vio: the estimator never initialized (see %s/events.txt)\n", o.out.c_str());
@@ -378,6 +402,8 @@ int main(int argc, char** argv) {
                           {"refine_max_drop_fraction", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_drop_fraction : 0.0},
                           {"refine_max_flat_frames", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_flat_frames : -1},
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
+                          {"hold_contrast_dn", o.hold_contrast_dn},
+                          {"held_frames", held},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},
                           {"ate_rmse", ev.ate.stats.rmse},

@@ -69,7 +69,7 @@ roft_test(test_frontend frontend/test_rejectors.cpp frontend/test_feature_tracke
 add_test(NAME frontend COMMAND test_frontend --test-suite=frontend)
 add_test(NAME eval.epipolar COMMAND test_frontend --test-suite=eval)
 add_test(NAME raft.small COMMAND test_raft --test-suite=raft_small)
-roft_test(test_flow flow/test_photometric_refinement.cpp flow/test_anchored_refinement.cpp)
+roft_test(test_flow flow/test_photometric_refinement.cpp flow/test_anchored_refinement.cpp flow/test_image_statistics.cpp)
 add_test(NAME flow.refinement COMMAND test_flow)
 
 if(_torch)
@@ -296,6 +296,10 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --tracker klt --refine-window 7")
   roft_cli_error_test(examples.roft_vio.refine_max_flat_without_drop 2 "--refine-max-flat has no effect with --refine anchor \\(it is anchor-drop's\\)"
     "$<TARGET_FILE:roft_vio> --refine anchor --refine-max-flat 2")
+  roft_cli_error_test(examples.roft_vio.bad_hold_contrast 2 "--hold-contrast expects a contrast in DN in \\[0, 255\\], got '-1'"
+    "$<TARGET_FILE:roft_vio> --hold-contrast -1")
+  roft_cli_error_test(examples.roft_vio.hold_contrast_with_replay 2 "--hold-contrast has no effect: --replay reads recorded tracks"
+    "$<TARGET_FILE:roft_vio> --hold-contrast 2 --replay x.csv")
   roft_cli_error_test(examples.roft_vio.bad_rejector 2 "--rejector expects kdtree, fransac or both, got 'ransac'"
     "$<TARGET_FILE:roft_vio> --rejector ransac")
   roft_cli_error_test(examples.roft_vio.bad_reanchor 2 "--reanchor expects depth or point, got 'anchor'"

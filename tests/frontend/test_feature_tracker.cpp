@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
 #include <map>
 #include <random>
 #include <set>
@@ -131,6 +132,120 @@ TEST_CASE("tracked features keep ids and grow counts; lost ones are replaced by 
   CHECK(fresh == tr.stats().detected);
   CHECK(f1.features.size() == 150);  // replenished to max_cnt
   CHECK(min_pairwise(f1) >= 30.0 - 1e-6);
+}
+
+/// A frame taken with the lights off: Gaussian noise of std `sigma` around `mean` DN, rounded and clipped.
+cv::Mat lights_off(double mean, double sigma, unsigned seed = 7) {
+  cv::Mat f(480, 752, CV_32F);
+  cv::RNG rng(seed);
+  rng.fill(f, cv::RNG::NORMAL, mean, sigma);
+  cv::Mat img;
+  f.convertTo(img, CV_8U);  // rounds and saturates
+  return img;
+}
+
+TEST_CASE("hold_contrast_dn: a frame that is noise alone is held; the next one is tracked from the last frame tracked") {
+  const cv::Mat img = texture();
+  TrackerParams p;
+  p.hold_contrast_dn = 2;
+  Tracker tr(ScriptedFlow{}, NoRejection{}, GfttDetector{}, pinhole(), p);
+  const FeatureFrame f0 = tr.track(0, img);
+  REQUIRE(f0.features.size() == 150);
+  CHECK_FALSE(tr.stats().held);
+  CHECK(tr.stats().contrast_dn > 40);  // the blobs: std 52 DN
+  // The lights go off (1 DN of noise around 1.5 DN, as the lighting preset's 1.2 DN frames), then a
+  // black frame (no noise either).
+  const cv::Mat dark = lights_off(1.5, 1.0), black(480, 752, CV_8UC1, cv::Scalar(0));
+  std::int64_t t = 0;
+  for (const cv::Mat* m : {&dark, &black, &dark}) {
+    t += kDt;
+    const FeatureFrame h = tr.track(t, *m);
+    CHECK(h.timestamp_ns == t);
+    CHECK(h.features.empty());
+    CHECK(tr.stats().held);
+    CHECK(tr.stats().previous == 150);
+    CHECK(tr.stats().tracked + tr.stats().detected == 0);
+    CHECK(tr.stats().contrast_dn < 1.0);
+  }
+  CHECK(tr.flow().tracks == 0);  // no flow was asked of the held frames
+  CHECK(tr.flow().resets == 1);
+  // The lights come back: tracked from frame 0, 4 frames (0.2 s) later.
+  tr.flow().shift = Eigen::Vector2f(6.0f, -3.0f);
+  t += kDt;
+  const FeatureFrame f4 = tr.track(t, img);
+  CHECK_FALSE(tr.stats().held);
+  CHECK(tr.flow().tracks == 1);
+  CHECK(tr.flow().last_queries == 150);
+  std::map<int, FeatureObservation> before;
+  for (const auto& o : f0.features) before[o.id] = o;
+  int carried = 0;
+  for (const auto& o : f4.features) {
+    if (o.id >= 150) continue;
+    ++carried;
+    CHECK(o.track_count == 2);  // held frames do not count
+    CHECK((o.uv - before.at(o.id).uv - Eigen::Vector2d(6.0, -3.0)).norm() < 1e-6);
+    CHECK(o.velocity.x() == doctest::Approx(6.0 / 458.654 / 0.2).epsilon(1e-6));  // over the 0.2 s since frame 0
+    CHECK(o.velocity.y() == doctest::Approx(-3.0 / 457.296 / 0.2).epsilon(1e-6));
+  }
+  CHECK(carried == tr.stats().tracked);
+  CHECK(carried > 100);
+  // Timestamps must still increase across held frames.
+  CHECK_THROWS_WITH_AS(tr.track(t, dark), test::contains("does not follow the previous frame's"), Error);
+}
+
+TEST_CASE("hold_contrast_dn: dim, noisy or textureless frames with contrast above the noise are tracked; 0 tracks all") {
+  // Dim: the blobs at 15 % of their contrast under 2 DN of noise; dark and noisy: at 8.5 % (about
+  // 4.4 DN) under 4 DN of noise, the dark preset's darker segment (contrast 1.1 times the noise);
+  // textureless: a smooth shading ramp of 40 DN under 2.5 DN of noise (the renders' textureless
+  // scenes: std 8 DN, noise 2.3 DN).
+  cv::Mat dim, dark, ramp(480, 752, CV_32F);
+  cv::Mat texf;
+  texture().convertTo(texf, CV_32F, 0.15, 5.0);
+  cv::Mat noise(480, 752, CV_32F);
+  cv::RNG rng(3);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 2.0);
+  cv::Mat(texf + noise).convertTo(dim, CV_8U);
+  texture().convertTo(texf, CV_32F, 0.085, 3.0);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 4.0);
+  cv::Mat(texf + noise).convertTo(dark, CV_8U);
+  for (int y = 0; y < ramp.rows; ++y)
+    for (int x = 0; x < ramp.cols; ++x) ramp.at<float>(y, x) = 80.0f + 40.0f * static_cast<float>(x) / 751.0f;
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 2.5);
+  cv::Mat textureless;
+  cv::Mat(ramp + noise).convertTo(textureless, CV_8U);
+  for (const cv::Mat* m : {&dim, &dark, &textureless}) {
+    TrackerParams p;
+    p.hold_contrast_dn = 2;
+    Tracker tr(ScriptedFlow{}, NoRejection{}, GfttDetector{}, pinhole(), p);
+    tr.track(0, texture());
+    tr.track(kDt, *m);
+    CHECK_FALSE(tr.stats().held);
+    CHECK(tr.flow().tracks == 1);
+    CHECK(tr.stats().contrast_dn > 3);
+  }
+  // hold_contrast_dn 0 (the default, VINS-Mono): the frame with the lights off is tracked as any other.
+  Tracker all(ScriptedFlow{}, NoRejection{}, GfttDetector{}, pinhole());
+  all.track(0, texture());
+  all.track(kDt, lights_off(1.5, 1.0));
+  CHECK_FALSE(all.stats().held);
+  CHECK(all.flow().tracks == 1);
+  CHECK(all.stats().contrast_dn == -1);
+  // A held first frame: nothing to track from; the first frame with contrast starts the tracker.
+  TrackerParams p;
+  p.hold_contrast_dn = 2;
+  Tracker first(ScriptedFlow{}, NoRejection{}, GfttDetector{}, pinhole(), p);
+  CHECK(first.track(0, lights_off(1.5, 1.0)).features.empty());
+  CHECK(first.stats().held);
+  CHECK(first.flow().resets == 0);
+  CHECK(first.track(kDt, texture()).features.size() == 150);
+  CHECK(first.flow().resets == 1);
+  // Bad settings.
+  for (const double bad : {-1.0, std::nan("")}) {
+    TrackerParams q;
+    q.hold_contrast_dn = bad;
+    CHECK_THROWS_WITH_AS(Tracker(ScriptedFlow{}, NoRejection{}, GfttDetector{}, pinhole(), q),
+                         test::contains("hold_contrast_dn must be finite and >= 0"), Error);
+  }
 }
 
 TEST_CASE("features leaving the image are removed and counted") {

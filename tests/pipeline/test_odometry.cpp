@@ -4,6 +4,7 @@
 
 #include <doctest/doctest.h>
 
+#include <set>
 #include <vector>
 
 #include "../test_support.hpp"
@@ -14,11 +15,12 @@ namespace {
 
 struct FakeTracker {
   int calls = 0;
+  std::set<int> without_features;  // calls (0-based) that return no feature, as a held frame does
   frontend::FeatureFrame track(std::int64_t t_ns, const cv::Mat&) {
-    ++calls;
     frontend::FeatureFrame f;
     f.timestamp_ns = t_ns;
-    f.features.resize(3);
+    if (!without_features.count(calls)) f.features.resize(3);
+    ++calls;
     return f;
   }
 };
@@ -108,6 +110,36 @@ TEST_SUITE("pipeline") {
       o2.finish();
       CHECK(e2.frames.size() == 40);
     }
+  }
+
+  TEST_CASE("odometry: a frame without features is tracked but neither published nor counted by the rate control") {
+    // Frames 7-12 are held (the lights went off): at 10 Hz, frames 0, 2, 4, 6 are published; the rate
+    // control sees a gap of 0.35 s after frame 6, so it publishes 13-18, each while the rate since frame
+    // 6 is below 10 Hz (2 frames / 0.40 s, ..., 6 / 0.60 s = 10 Hz: its clock restarts), then every other.
+    FakeTracker trk;
+    trk.without_features = {7, 8, 9, 10, 11, 12};
+    FakeEstimator est;
+    pipeline::Odometry odo(trk, est, {10.0});
+    stream(odo, 20);
+    odo.finish();
+    CHECK(trk.calls == 20);
+    REQUIRE(odo.records().size() == 20);
+    std::vector<std::int64_t> expect;
+    for (int k : {0, 2, 4, 6, 13, 14, 15, 16, 17, 18}) expect.push_back(2 * kMs + 50 * kMs * k);
+    CHECK(est.frames == expect);
+    for (int k = 7; k <= 12; ++k) {
+      CHECK(odo.records()[static_cast<std::size_t>(k)].features == 0);
+      CHECK_FALSE(odo.records()[static_cast<std::size_t>(k)].published);
+    }
+    // Without rate control, every frame with features.
+    FakeTracker t2;
+    t2.without_features = {0, 5};
+    FakeEstimator e2;
+    pipeline::Odometry o2(t2, e2);
+    stream(o2, 8);
+    o2.finish();
+    CHECK(e2.frames.size() == 6);
+    CHECK(e2.frames.front() == 2 * kMs + 50 * kMs);
   }
 
   TEST_CASE("odometry: a frame the IMU never passes waits, and finish() hands it on") {

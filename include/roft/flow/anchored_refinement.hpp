@@ -135,7 +135,6 @@ class AnchoredFlow {
         t.flat_frames = step[i] == RefineOutcome::flat ? (known ? it->second.flat_frames : 0) + 1 : 0;
         flat += t.flat_frames > 0;
         if (refine_.drop_untrusted && anchor_.max_flat_frames >= 0 && t.flat_frames > anchor_.max_flat_frames) {
-          flow[i] = d.cast<float>();
           pending_.push_back({i, had_anchor, true, std::move(t)});
           continue;
         }

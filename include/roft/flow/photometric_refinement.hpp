@@ -41,6 +41,7 @@
 
 #include "roft/core/error.hpp"
 #include "roft/flow/flow_policy.hpp"
+#include "roft/flow/image_statistics.hpp"
 
 namespace roft::flow {
 
@@ -78,31 +79,6 @@ struct RefineParams {
   /// keeps noise_dn as given (0: the absolute gates of before).
   bool estimate_noise = true;
 };
-
-/// The noise standard deviation (DN) of an 8-bit image, from the median absolute response to the
-/// Laplacian-difference mask [1 -2 1; -2 4 -2; 1 -2 1] (J. Immerkaer, "Fast noise variance
-/// estimation", CVIU 1996, with the median for the mean to be robust to edges): for white noise of
-/// std sigma the response has std 6 sigma, and median |N(0, s)| = 0.6745 s. Texture finer than the
-/// mask counts as noise. Every second row and column is evaluated (a quarter of the pixels).
-inline double estimate_noise_dn(const cv::Mat& gray8) {
-  require(!gray8.empty() && gray8.type() == CV_8UC1,
-          "estimate_noise_dn: expected a non-empty 8-bit single-channel image, got type " + std::to_string(gray8.type()));
-  if (gray8.rows < 3 || gray8.cols < 3) return 0.0;
-  std::vector<int> hist(4 * 255 * 4 + 1, 0);  // |response| <= 16 * 255
-  long count = 0;
-  for (int y = 1; y + 1 < gray8.rows; y += 2) {
-    const std::uint8_t *a = gray8.ptr<std::uint8_t>(y - 1), *b = gray8.ptr<std::uint8_t>(y), *c = gray8.ptr<std::uint8_t>(y + 1);
-    for (int x = 1; x + 1 < gray8.cols; x += 2) {
-      const int r = (a[x - 1] - 2 * a[x] + a[x + 1]) - 2 * (b[x - 1] - 2 * b[x] + b[x + 1]) + (c[x - 1] - 2 * c[x] + c[x + 1]);
-      ++hist[static_cast<std::size_t>(std::abs(r))];
-      ++count;
-    }
-  }
-  long seen = 0;
-  std::size_t median = 0;
-  while (median < hist.size() && 2 * (seen + hist[median]) < count) seen += hist[median++];
-  return static_cast<double>(median) / (0.6745 * 6.0);
-}
 
 /// Why a point's refinement was or was not used (counted per frame in RefineStats).
 enum class RefineOutcome : std::uint8_t {
@@ -149,13 +125,15 @@ struct RefineImage {
     check_smooth_sigma("RefineImage", smooth_sigma_px);
     gray8.convertTo(intensity, CV_32F);
     if (smooth_sigma_px > 0) {
-      const int k = 2 * static_cast<int>(std::ceil(3 * smooth_sigma_px)) + 1;
+      const int k = smoothing_kernel_size(smooth_sigma_px);
       cv::GaussianBlur(intensity, intensity, cv::Size(k, k), smooth_sigma_px, smooth_sigma_px, cv::BORDER_REPLICATE);
     }
     const cv::Mat k = (cv::Mat_<float>(1, 3) << -0.5f, 0.0f, 0.5f);
     cv::filter2D(intensity, grad_x, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
     cv::filter2D(intensity, grad_y, CV_32F, k.t(), cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
   }
+  /// The pre-smoothing kernel's size for sigma > 0 px: 2 ceil(3 sigma) + 1.
+  static int smoothing_kernel_size(double sigma) { return 2 * static_cast<int>(std::ceil(3 * sigma)) + 1; }
   /// Throws roft::Error naming `who` unless sigma is in [0, max_smooth_sigma_px] (NaN included).
   static void check_smooth_sigma(const char* who, double sigma) {
     if (sigma >= 0 && sigma <= max_smooth_sigma_px) return;
@@ -334,6 +312,7 @@ class RefinedFlow {
     require(params.half_window >= 1 && params.max_iterations >= 1 && params.max_correction_px > 0,
             "RefinedFlow: half_window and max_iterations must be >= 1 and max_correction_px > 0");
     RefineImage::check_smooth_sigma("RefinedFlow", params.smooth_sigma_px);
+    noise_gain_ = smoothed_noise_gain(params.smooth_sigma_px);
   }
 
   void reset(const cv::Mat& first) {
@@ -350,8 +329,7 @@ class RefinedFlow {
     RefineParams params = params_;
     if (params_.estimate_noise) {
       cur.noise_dn = estimate_noise_dn(next);
-      params.noise_dn = smoothed_noise_gain(params_.smooth_sigma_px) *
-                        std::sqrt(0.5 * (prev_.noise_dn * prev_.noise_dn + cur.noise_dn * cur.noise_dn));
+      params.noise_dn = noise_gain_ * std::sqrt(0.5 * (prev_.noise_dn * prev_.noise_dn + cur.noise_dn * cur.noise_dn));
     }
     frame_params_ = params;
     stats_ = {};
@@ -380,8 +358,7 @@ class RefinedFlow {
   /// std: the 2-D kernel g g^T has sum of squares (sum_i g_i^2)^2, so the std scales by sum_i g_i^2.
   static double smoothed_noise_gain(double sigma_px) {
     if (!(sigma_px > 0)) return 1.0;
-    const int k = 2 * static_cast<int>(std::ceil(3 * sigma_px)) + 1;
-    const cv::Mat g = cv::getGaussianKernel(k, sigma_px, CV_64F);
+    const cv::Mat g = cv::getGaussianKernel(RefineImage::smoothing_kernel_size(sigma_px), sigma_px, CV_64F);
     return g.dot(g);
   }
 
@@ -400,6 +377,7 @@ class RefinedFlow {
  private:
   Base base_;
   RefineParams params_, frame_params_;
+  double noise_gain_ = 1.0;  ///< smoothed_noise_gain(params_.smooth_sigma_px), computed once
   RefineImage prev_;
   RefineStats stats_;
   std::vector<RefineOutcome> outcomes_;

@@ -7,6 +7,12 @@
 //   Camera    camera::CameraModel       (camera::PinholeRadtan<double>, camera::Equidistant<double>)
 //
 // Per frame t (track(t_ns, image)):
+//   0. with TrackerParams::hold_contrast_dn > 0, a frame without information is held: its contrast
+//      above the noise (flow::image_contrast_dn: the pixels' standard deviation with the noise's,
+//      flow::estimate_noise_dn, removed) is below hold_contrast_dn, as when the lights go off. It gets
+//      no flow and no detection and emits no feature (stats().held); the next frame is tracked from the
+//      last one not held, which RAFT's large displacements allow (VINS-Mono's KLT tracks every frame:
+//      hold_contrast_dn 0);
 //   1. optional CLAHE equalization (VINS-Mono's EQUALIZE: clip 3, 8x8 tiles);
 //   2. flow from frame t-1 to t read at the features of t-1;
 //   3. drop features the flow lost, that left the image (border_px), or that cannot be undistorted;
@@ -15,7 +21,8 @@
 //      feature within min_dist of an already kept one is dropped (VINS-Mono's setMask);
 //   6. goodFeaturesToTrack tops up to max_cnt under the mask of the kept features (min_dist);
 //   7. each feature is emitted with id, pixel, undistorted normalized point, velocity on the
-//      normalized plane ((xy_t - xy_t-1) / dt, 1/s; zero for new features) and track count.
+//      normalized plane ((xy_t - xy_t-1) / dt, 1/s, t-1 the last frame not held; zero for new
+//      features) and track count (frames seen in; held frames do not count).
 // Nothing is dropped silently: stats() counts each reason for the last frame.
 // If a policy throws inside track(), the tracker is left mid-frame (its Flow may be a frame ahead):
 // construct a new one to go on.
@@ -24,6 +31,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <optional>
 #include <string>
@@ -32,6 +40,7 @@
 #include "roft/camera/camera.hpp"
 #include "roft/core/error.hpp"
 #include "roft/flow/flow_policy.hpp"
+#include "roft/flow/image_statistics.hpp"
 #include "roft/frontend/detector.hpp"
 #include "roft/frontend/feature_frame.hpp"
 #include "roft/frontend/rejector.hpp"
@@ -47,6 +56,10 @@ struct TrackerParams {
   int clahe_tiles = 8;
   int border_px = 1;         ///< features must stay this far inside the image (VINS-Mono's BORDER_SIZE)
   cv::Mat mask;              ///< optional CV_8UC1 region of interest (0 = never place features), e.g. a fisheye mask
+  /// DN: a frame whose contrast above its noise is below this is held (step 0 above); 0: every frame
+  /// is tracked (VINS-Mono). 2 (roft_vio's RAFT default): less than one bit of the scene is left in
+  /// the 8-bit image (docs/frontend.md section 10).
+  double hold_contrast_dn = 0;
 };
 
 /// Why features left the tracker in the last frame.
@@ -60,6 +73,9 @@ struct TrackerStats {
   int outside_mask = 0;     ///< moved into the zero region of TrackerParams::mask
   int tracked = 0;          ///< carried into frame t
   int detected = 0;         ///< new features
+  bool held = false;        ///< the frame was held (TrackerParams::hold_contrast_dn): nothing above counts
+  double contrast_dn = -1;  ///< the frame's contrast above its noise, DN (flow::image_contrast_dn; -1: no hold)
+  double noise_dn = -1;     ///< its noise, DN (flow::estimate_noise_dn; -1: no hold)
 };
 
 template <flow::FlowPolicy Flow, RejectorPolicy Rejector, DetectorPolicy Detector, camera::CameraModel Camera>
@@ -75,11 +91,14 @@ class FeatureTracker {
             "FeatureTracker: mask must be CV_8UC1 of the camera's size");
     require(!p_.equalize || (p_.clahe_clip > 0 && p_.clahe_tiles >= 1),
             "FeatureTracker: clahe_clip must be > 0 and clahe_tiles >= 1");
+    require(std::isfinite(p_.hold_contrast_dn) && p_.hold_contrast_dn >= 0,
+            "FeatureTracker: hold_contrast_dn must be finite and >= 0 (0: no hold)");
     p_.mask = p_.mask.clone();  // the caller's later edits must not leak in
     if (p_.equalize) clahe_ = cv::createCLAHE(p_.clahe_clip, cv::Size(p_.clahe_tiles, p_.clahe_tiles));
   }
 
-  /// Tracks into the next image (8-bit gray, the camera's size); timestamps strictly increase.
+  /// Tracks into the next image (8-bit gray, the camera's size); timestamps strictly increase. A held
+  /// frame (TrackerParams::hold_contrast_dn) returns no feature and leaves the tracker as it was.
   FeatureFrame track(std::int64_t t_ns, const cv::Mat& raw) {
     require(!raw.empty() && raw.type() == CV_8UC1,
             "FeatureTracker: frame " + std::to_string(t_ns) + " is not an 8-bit single-channel image");
@@ -87,17 +106,28 @@ class FeatureTracker {
             "FeatureTracker: frame " + std::to_string(t_ns) + " is " + std::to_string(raw.cols) + "x" +
                 std::to_string(raw.rows) + ", the camera is " + std::to_string(camera_.width()) + "x" +
                 std::to_string(camera_.height()));
-    require(!prev_t_ || t_ns > *prev_t_, "FeatureTracker: timestamp " + std::to_string(t_ns) +
+    require(!last_t_ || t_ns > *last_t_, "FeatureTracker: timestamp " + std::to_string(t_ns) +
                                              " does not follow the previous frame's " +
-                                             std::to_string(prev_t_ ? *prev_t_ : 0));
+                                             std::to_string(last_t_ ? *last_t_ : 0));
+    last_t_ = t_ns;
+    stats_ = TrackerStats{};
+    stats_.previous = static_cast<int>(tracks_.size());
+    if (p_.hold_contrast_dn > 0) {
+      stats_.noise_dn = flow::estimate_noise_dn(raw);
+      stats_.contrast_dn = flow::image_contrast_dn(raw, stats_.noise_dn);
+      if (stats_.contrast_dn < p_.hold_contrast_dn) {
+        stats_.held = true;
+        FeatureFrame held;
+        held.timestamp_ns = t_ns;
+        return held;
+      }
+    }
     last_raw_ = raw;
     const cv::Mat* img = &raw;
     if (clahe_) {
       clahe_->apply(raw, equalized_);
       img = &equalized_;
     }
-    stats_ = TrackerStats{};
-    stats_.previous = static_cast<int>(tracks_.size());
     const std::size_t n = tracks_.size();
     prev_px_.resize(n);
     prev_xy_.resize(n);
@@ -187,7 +217,7 @@ class FeatureTracker {
   const Camera& camera() const { return camera_; }
   Flow& flow() { return flow_; }
   Rejector& rejector() { return rejector_; }
-  /// The image the last frame was tracked on (equalized if `equalize`).
+  /// The image the last frame not held was tracked on (equalized if `equalize`).
   const cv::Mat& last_image() const { return p_.equalize ? equalized_ : last_raw_; }
 
  private:
@@ -228,7 +258,8 @@ class FeatureTracker {
   TrackerParams p_;
   cv::Ptr<cv::CLAHE> clahe_;
   cv::Mat equalized_, last_raw_, mask_;
-  std::optional<std::int64_t> prev_t_;
+  std::optional<std::int64_t> prev_t_;  ///< the last frame tracked (not held)
+  std::optional<std::int64_t> last_t_;  ///< the last frame seen
   int next_id_ = 0;
   std::vector<Track> tracks_, next_tracks_;
   std::vector<Eigen::Vector2f> prev_px_, cur_px_, flow_out_, detected_;

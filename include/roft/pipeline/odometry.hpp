@@ -3,12 +3,19 @@
 // estimator_node, without ROS).
 //
 // Input: images and IMU samples in timestamp order, interleaved as they arrive (add_image,
-// add_imu). Every image is tracked (flow needs consecutive frames); a tracked frame is handed to
-// the estimator at publish_hz at most (VINS-Mono's FREQ rate control, below), and only once the
+// add_imu). Every image is tracked (flow needs consecutive frames); a tracked frame with features is
+// handed to the estimator at publish_hz at most (VINS-Mono's FREQ rate control, below), and only once the
 // IMU has reached its time t + td (the estimator interpolates the IMU at the frame time, so it
 // needs the first sample after it: VINS-Mono's getMeasurements waits the same way). Output: one
 // estimator::State per frame the estimator processed after its initialization, collected by
 // take_states(); events (initialization, resets) stay with the estimator.
+//
+// A frame without any feature (a tracker's held frame: frontend::TrackerParams::hold_contrast_dn, or a
+// replay's frame without a row) is not handed to the estimator and does not count in the rate
+// control: it constrains nothing, and the IMU carries the state to the next frame with features
+// (SlidingWindow would reset on it: fewer than min_tracked features). After such a stretch the rate
+// control publishes every frame until the rate since its clock's start is back at publish_hz, as it
+// does after a gap in the images.
 //
 // Rate control (VINS-Mono feature_tracker_node): with n frames published since t0 (the frame at
 // t0 included),
@@ -67,7 +74,7 @@ struct OdometryParams {
 struct FrameRecord {
   std::int64_t t_ns = 0;
   int features = 0;          ///< features the tracker emitted
-  bool published = false;    ///< handed to the estimator (rate control)
+  bool published = false;    ///< handed to the estimator (rate control; never a frame without features)
   bool estimated = false;    ///< the estimator returned a state for it
   double track_ms = 0;       ///< tracker time
   double estimate_ms = 0;    ///< estimator time (add_frame: triangulation, solve, marginalization, slide)
@@ -116,7 +123,7 @@ class Odometry {
     frontend::FeatureFrame f = tracker_.track(t_ns, gray);
     rec.track_ms = ms_since(t0);
     rec.features = static_cast<int>(f.features.size());
-    rec.published = publish(t_ns);
+    rec.published = !f.features.empty() && publish(t_ns);
     records_.push_back(rec);
     if (rec.published) pending_.push_back({records_.size() - 1, std::move(f)});
     drain();
