@@ -253,6 +253,21 @@ if(TARGET roft_vio)
   # steps (reported as events), no reader warnings on the bundled excerpt.
   set_tests_properties(examples.roft_vio.raft examples.roft_vio.raft_paper examples.roft_vio.klt PROPERTIES FAIL_REGULAR_EXPRESSION
     "InitGoogleLogging|Linear solver failure|warning:")
+  # A 1 s blackout (images 100-119 black) in the bundled excerpt: the default RAFT tracker holds the 20
+  # frames (docs/frontend.md section 10), the estimator bridges them on the IMU, no reset: 0.0049 m over
+  # 200 frames on the Zen 5 (every frame tracked, --hold-contrast 0: 0.0491 m); KLT with the hold 0.0046
+  # m, without it (VINS-Mono) a reset at 6.0 s ("only 0 features tracked") and 0.1233 m.
+  set(_bo ${CMAKE_CURRENT_BINARY_DIR}/roft_vio_blackout)
+  add_test(NAME examples.roft_vio.blackout_data
+           COMMAND ${ROFT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_blackout.py ${_mh01} ${_bo}_data 100 20)
+  set_tests_properties(examples.roft_vio.blackout_data PROPERTIES FIXTURES_SETUP roft_vio_blackout)
+  add_test(NAME examples.roft_vio.blackout
+           COMMAND $<TARGET_FILE:roft_vio> --dataset ${_bo}_data --tracker raft --frames 160 --out ${_bo}_raft)
+  add_test(NAME examples.roft_vio.blackout_klt
+           COMMAND $<TARGET_FILE:roft_vio> --dataset ${_bo}_data --tracker klt --hold-contrast 2 --out ${_bo}_klt)
+  set_tests_properties(examples.roft_vio.blackout examples.roft_vio.blackout_klt PROPERTIES
+    FIXTURES_REQUIRED roft_vio_blackout
+    PASS_REGULAR_EXPRESSION "20 held\\).*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.00[0-9][0-9] m")
   # --replay: the estimator alone on a recorded features.csv reproduces the tracked run bit for bit.
   add_test(NAME examples.roft_vio.replay
            COMMAND sh -c "rm -rf '${_vout}_rec' '${_vout}_rep' && $<TARGET_FILE:roft_vio> --tracker klt --frames 100 --features --out '${_vout}_rec' > /dev/null && $<TARGET_FILE:roft_vio> --frames 100 --replay '${_vout}_rec/features.csv' --out '${_vout}_rep' && cmp '${_vout}_rec/trajectory.csv' '${_vout}_rep/trajectory.csv' && cmp '${_vout}_rec/events.txt' '${_vout}_rep/events.txt' && echo replay identical")
