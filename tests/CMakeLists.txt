@@ -268,6 +268,13 @@ if(TARGET roft_vio)
   set_tests_properties(examples.roft_vio.blackout examples.roft_vio.blackout_klt PROPERTIES
     FIXTURES_REQUIRED roft_vio_blackout
     PASS_REGULAR_EXPRESSION "20 held\\).*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.00[0-9][0-9] m")
+  # roft_track holds the same frames and says so.
+  add_test(NAME examples.roft_track.blackout
+           COMMAND $<TARGET_FILE:roft_track> ${_bo}_data --flow klt --hold-contrast 2 --frames 130 --no-images --out ${_bo}_track)
+  set_tests_properties(examples.roft_track.blackout PROPERTIES FIXTURES_REQUIRED roft_vio_blackout
+    PASS_REGULAR_EXPRESSION "130 frames.*; 20 frame\\(s\\) held \\(--hold-contrast 2\\)")
+  roft_cli_error_test(examples.roft_track.bad_hold_contrast 2 "--hold-contrast expects a contrast in DN in \\[0, 255\\], got '-1'"
+    "$<TARGET_FILE:roft_track> '${_v101}' --hold-contrast -1")
   # --replay: the estimator alone on a recorded features.csv reproduces the tracked run bit for bit.
   add_test(NAME examples.roft_vio.replay
            COMMAND sh -c "rm -rf '${_vout}_rec' '${_vout}_rep' && $<TARGET_FILE:roft_vio> --tracker klt --frames 100 --features --out '${_vout}_rec' > /dev/null && $<TARGET_FILE:roft_vio> --frames 100 --replay '${_vout}_rec/features.csv' --out '${_vout}_rep' && cmp '${_vout}_rec/trajectory.csv' '${_vout}_rep/trajectory.csv' && cmp '${_vout}_rec/events.txt' '${_vout}_rep/events.txt' && echo replay identical")
