@@ -36,7 +36,10 @@
 // IMU up to an image's time first), fed to pipeline::Odometry.
 //
 // Writes, in --out:
-//   trajectory.tum      t x y z qx qy qz qw (t in s; evo_ape tum GT trajectory.tum -a)
+//   trajectory.tum      t x y z qx qy qz qw (t in s; evo_ape tum GT trajectory.tum -a), written pose by
+//                       pose as the estimator produces them, flushed: a run killed at any point leaves
+//                       every pose so far (the other files are written at the end, each atomically:
+//                       a temporary file, then renamed)
 //   trajectory.csv      EuRoC state layout: t [ns], p, q (w x y z), v, b_w, b_a
 //   frames.csv          per image: t [ns], features, published, estimated, track_ms, estimate_ms,
 //                       solve_features (features with a depth in the solve; -1 when none ran),
@@ -63,6 +66,7 @@
 #include <iostream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -186,6 +190,15 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
   const auto& images = ds.cameras[0].images;
   const int n = std::min<int>(o.frames, static_cast<int>(images.size()));
   Result r;
+  // Each pose is written as it is produced, flushed: a run killed at any point leaves them all.
+  fs::create_directories(o.out);
+  io::TumTrajectoryStream tum(o.out + "/trajectory.tum");
+  auto take_states = [&] {
+    for (auto& s : odo.take_states()) {
+      tum.append({s.t_ns, s.p_w_b, s.q_w_b});
+      r.states.push_back(s);
+    }
+  };
   examples::ProgressBar bar(std::string("roft_vio (") + o.tracker + ")", n);
   const auto t0 = std::chrono::steady_clock::now();
   std::size_t imu = 0;
@@ -198,14 +211,14 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
             e.path + ": image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + ", the config " +
                 cfg.camera_path + " says " + std::to_string(cfg.image_width) + "x" + std::to_string(cfg.image_height));
     odo.add_image(e.t_ns, img);
-    for (auto& s : odo.take_states()) r.states.push_back(s);
+    take_states();
     bar.tick(k + 1);
   }
   // The IMU just after the last image lets the estimator process it; then whatever still waits.
   const std::int64_t t_last = n > 0 ? images[static_cast<std::size_t>(n - 1)].t_ns : 0;
   while (imu < ds.imu.size() && ds.imu[imu].t_ns <= t_last + 50'000'000) odo.add_imu(ds.imu[imu++]);
   odo.finish();
-  for (auto& s : odo.take_states()) r.states.push_back(s);
+  take_states();
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.events = est.events();
   r.records = odo.records();
@@ -224,13 +237,10 @@ const char* kind_name(estimator::Event::Kind k) {
 }
 
 void write_outputs(const Result& r, const io::EurocDataset& ds, const Options& o) {
+  // trajectory.tum was written pose by pose (run()); the rest whole, each atomically (a temporary, renamed).
   fs::create_directories(o.out);
-  std::vector<StampedPose> poses;
-  for (const auto& s : r.states) poses.push_back({s.t_ns, s.p_w_b, s.q_w_b});
-  io::write_tum_trajectory(o.out + "/trajectory.tum", poses);
   {
-    std::ofstream f(o.out + "/trajectory.csv");
-    require(static_cast<bool>(f), o.out + "/trajectory.csv: cannot write");
+    std::ostringstream f;
     f << "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z [],"
          "v_RS_R_x [m s^-1],v_RS_R_y [m s^-1],v_RS_R_z [m s^-1],b_w_RS_S_x [rad s^-1],b_w_RS_S_y [rad s^-1],"
          "b_w_RS_S_z [rad s^-1],b_a_RS_S_x [m s^-2],b_a_RS_S_y [m s^-2],b_a_RS_S_z [m s^-2]\n";
@@ -242,9 +252,10 @@ void write_outputs(const Result& r, const io::EurocDataset& ds, const Options& o
                     s.ba.y(), s.ba.z());
       f << line;
     }
+    io::write_file_atomically(o.out + "/trajectory.csv", f.str());
   }
   {
-    std::ofstream f(o.out + "/frames.csv");
+    std::ostringstream f;
     f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms,solve_features,solve_reprojection_px,solve_imu_chi2,solve_depth_m,solve_long_tracks,held\n";
     for (std::size_t i = 0; i < r.records.size(); ++i) {
       const auto& k = r.records[i];
@@ -252,13 +263,15 @@ void write_outputs(const Result& r, const io::EurocDataset& ds, const Options& o
         << k.estimate_ms << ',' << k.solve_features << ',' << k.solve_reprojection_px << ','
         << k.solve_imu_chi2 << ',' << k.solve_depth_m << ',' << k.solve_long_tracks << ',' << int(r.held[i]) << '\n';
     }
+    io::write_file_atomically(o.out + "/frames.csv", f.str());
   }
   {
-    std::ofstream f(o.out + "/events.txt");
+    std::ostringstream f;
     const std::int64_t t0 = ds.cameras[0].images.front().t_ns;
     for (const auto& e : r.events)
       f << e.t_ns << " (" << 1e-9 * static_cast<double>(e.t_ns - t0) << " s) " << kind_name(e.kind) << ": " << e.what
         << '\n';
+    io::write_file_atomically(o.out + "/events.txt", f.str());
   }
 }
 
@@ -421,7 +434,7 @@ int main(int argc, char** argv) {
                           {"frames_per_second", static_cast<double>(r.records.size()) / r.wall_s},
                           {"track_ms", track / nrec},
                           {"estimate_ms", estimate / std::max(published, 1)}};
-      std::ofstream(o.out + "/metrics.json") << j.dump(2) << '\n';
+      io::write_file_atomically(o.out + "/metrics.json", j.dump(2) + "\n");
       std::printf("roft_vio: against %s: ATE (SE3) rmse %.4f m, mean %.4f, median %.4f, max %.4f over %zu poses; "
                   "RPE (1 frame) rmse %.4f m over %zu pairs; Sim3 scale %.4f\n",
                   ds.groundtruth_path.c_str(), ev.ate.stats.rmse, ev.ate.stats.mean, ev.ate.stats.median,

@@ -275,6 +275,11 @@ if(TARGET roft_vio)
     PASS_REGULAR_EXPRESSION "130 frames.*; 20 frame\\(s\\) held \\(--hold-contrast 2\\)")
   roft_cli_error_test(examples.roft_track.bad_hold_contrast 2 "--hold-contrast expects a contrast in DN in \\[0, 255\\], got '-1'"
     "$<TARGET_FILE:roft_track> '${_v101}' --hold-contrast -1")
+  # A run killed (SIGKILL) once it has written 30 poses leaves a valid trajectory.tum of every pose so far,
+  # and no partial final file (metrics.json is written at the end, atomically).
+  add_test(NAME examples.roft_vio.killed
+           COMMAND sh -c "rm -rf '${_vout}_killed' && { $<TARGET_FILE:roft_vio> --tracker klt --out '${_vout}_killed' > /dev/null 2>&1 & p=$!; i=0; while [ $(cat '${_vout}_killed/trajectory.tum' 2>/dev/null | grep -c '^1') -lt 30 ] && [ $i -lt 1200 ]; do sleep 0.1; i=$((i+1)); done; kill -9 $p; wait $p; } ; echo killed with $(grep -c '^1' '${_vout}_killed/trajectory.tum') poses; test ! -e '${_vout}_killed/metrics.json' && $<TARGET_FILE:roft_eval> '${_mh01}/groundtruth.tum' '${_vout}_killed/trajectory.tum'")
+  set_tests_properties(examples.roft_vio.killed PROPERTIES PASS_REGULAR_EXPRESSION "killed with [3-8][0-9] poses.*ATE")
   # --replay: the estimator alone on a recorded features.csv reproduces the tracked run bit for bit.
   add_test(NAME examples.roft_vio.replay
            COMMAND sh -c "rm -rf '${_vout}_rec' '${_vout}_rep' && $<TARGET_FILE:roft_vio> --tracker klt --frames 100 --features --out '${_vout}_rec' > /dev/null && $<TARGET_FILE:roft_vio> --frames 100 --replay '${_vout}_rec/features.csv' --out '${_vout}_rep' && cmp '${_vout}_rec/trajectory.csv' '${_vout}_rep/trajectory.csv' && cmp '${_vout}_rec/events.txt' '${_vout}_rep/events.txt' && echo replay identical")

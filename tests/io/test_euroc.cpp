@@ -631,4 +631,41 @@ TEST_SUITE("io_datasets") {
     CHECK(has(error_of([&] { io::write_tum_trajectory(p, {poses[0], inf}); }), p + ": pose 1 (t = 0 ns) has a non-finite"));
     CHECK(has(error_of([&] { io::write_tum_trajectory(s.path("no/such/dir/x.tum"), poses); }), "cannot open for writing"));
   }
+
+  TEST_CASE("tum: a stream writes what write_tum_trajectory writes, readable after every pose; files replaced atomically") {
+    TempSequence s;
+    std::vector<StampedPose> poses;
+    for (int k = 0; k < 5; ++k) {
+      StampedPose q;
+      q.t_ns = 1403636580838555000 + 50'000'000LL * k;
+      q.p_w_b = Eigen::Vector3d(0.1 * k, -0.2, 1.0 / 3.0);
+      q.q_w_b = Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * k, Eigen::Vector3d::UnitZ()));
+      poses.push_back(q);
+    }
+    const std::string whole = s.path("whole.tum"), streamed = s.path("streamed.tum");
+    io::write_tum_trajectory(whole, poses);
+    CHECK_FALSE(std::filesystem::exists(whole + ".tmp"));
+    {
+      io::TumTrajectoryStream tum(streamed);
+      CHECK(read_text(streamed) == "# timestamp(s) tx ty tz qx qy qz qw\n");  // the header, on disk at once
+      for (std::size_t i = 0; i < poses.size(); ++i) {
+        tum.append(poses[i]);
+        // what a process killed now would leave: every pose so far, on disk (flushed), readable
+        CHECK(io::read_tum_trajectory(streamed).size() == i + 1);
+      }
+      CHECK(tum.size() == poses.size());
+      StampedPose inf = poses[0];
+      inf.q_w_b.coeffs()[0] = std::numeric_limits<double>::quiet_NaN();
+      CHECK(has(error_of([&] { tum.append(inf); }), streamed + ": pose 5 (t = 1403636580838555000 ns) has a non-finite value"));
+    }
+    CHECK(read_text(streamed) == read_text(whole));
+    CHECK(has(error_of([&] { io::TumTrajectoryStream bad(s.path("no/such/dir/x.tum")); }), "x.tum: cannot open for writing"));
+    // write_file_atomically replaces the whole file and leaves no temporary.
+    const std::string f = s.path("metrics.json");
+    io::write_file_atomically(f, "{\"a\": 1}\n");
+    io::write_file_atomically(f, "{}\n");
+    CHECK(read_text(f) == "{}\n");
+    CHECK_FALSE(std::filesystem::exists(f + ".tmp"));
+    CHECK(has(error_of([&] { io::write_file_atomically(s.path("no/such/dir/m.json"), "x"); }), "m.json.tmp: cannot open for writing"));
+  }
 }

@@ -49,6 +49,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "roft/core/error.hpp"
@@ -327,28 +328,76 @@ inline std::vector<StampedPose> read_tum_trajectory(const std::string& path, con
       }));
 }
 
+namespace detail {
+inline constexpr const char* kTumHeader = "# timestamp(s) tx ty tz qx qy qz qw\n";
+/// One TUM row of pose `i` (t as seconds with 9 decimals, the rest as the shortest exact text); throws
+/// roft::Error naming `path` and the pose for a negative time or a non-finite value.
+inline std::string tum_row(const std::string& path, std::size_t i, const StampedPose& p) {
+  require(p.t_ns >= 0, path + ": pose " + std::to_string(i) + " has negative timestamp " + std::to_string(p.t_ns) +
+                           " ns, expected >= 0");
+  require(p.p_w_b.allFinite() && p.q_w_b.coeffs().allFinite(),
+          path + ": pose " + std::to_string(i) + " (t = " + std::to_string(p.t_ns) + " ns) has a non-finite value");
+  std::string row = internal::format_seconds(p.t_ns);
+  for (double v : {p.p_w_b.x(), p.p_w_b.y(), p.p_w_b.z(), p.q_w_b.x(), p.q_w_b.y(), p.q_w_b.z(), p.q_w_b.w()})
+    row += " " + internal::format_double(v);
+  return row + "\n";
+}
+}  // namespace detail
+
+/// Writes `text` to `path` atomically: to `path`.tmp, then renamed over `path`, so that a reader (or a
+/// process killed meanwhile) sees the old file or the whole new one, never a part. Throws roft::Error
+/// naming the file on I/O failure.
+inline void write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    require(f.good(), tmp + ": cannot open for writing");
+    f.write(text.data(), static_cast<std::streamsize>(text.size()));
+    f.close();
+    require(f.good(), tmp + ": write failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  require(!ec, tmp + ": cannot rename to " + path + " (" + ec.message() + ")");
+}
+
 /// Writes a TUM trajectory (`# timestamp(s) tx ty tz qx qy qz qw` header, then one row per pose):
 /// t as seconds with 9 decimals (nanosecond-exact), the rest as the shortest text that reads back
-/// exactly. Throws roft::Error if a pose has a negative time or a non-finite value, or on I/O failure.
+/// exactly; atomically (write_file_atomically). Throws roft::Error if a pose has a negative time or a
+/// non-finite value, or on I/O failure.
 inline void write_tum_trajectory(const std::string& path, const std::vector<StampedPose>& poses) {
-  std::string text = "# timestamp(s) tx ty tz qx qy qz qw\n";
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    const StampedPose& p = poses[i];
-    require(p.t_ns >= 0, path + ": pose " + std::to_string(i) + " has negative timestamp " + std::to_string(p.t_ns) +
-                             " ns, expected >= 0");
-    require(p.p_w_b.allFinite() && p.q_w_b.coeffs().allFinite(),
-            path + ": pose " + std::to_string(i) + " (t = " + std::to_string(p.t_ns) + " ns) has a non-finite value");
-    text += internal::format_seconds(p.t_ns);
-    for (double v : {p.p_w_b.x(), p.p_w_b.y(), p.p_w_b.z(), p.q_w_b.x(), p.q_w_b.y(), p.q_w_b.z(), p.q_w_b.w()})
-      text += " " + internal::format_double(v);
-    text += "\n";
-  }
-  std::ofstream f(path, std::ios::binary);
-  require(f.good(), path + ": cannot open for writing");
-  f.write(text.data(), static_cast<std::streamsize>(text.size()));
-  f.close();
-  require(f.good(), path + ": write failed");
+  std::string text = detail::kTumHeader;
+  for (std::size_t i = 0; i < poses.size(); ++i) text += detail::tum_row(path, i, poses[i]);
+  write_file_atomically(path, text);
 }
+
+/// A TUM trajectory written one pose at a time, in write_tum_trajectory's format, each row flushed as
+/// it is appended: a process killed at any point leaves a valid file of every pose appended so far
+/// (at most the row being written is missing). Throws roft::Error naming the file on I/O failure or
+/// a bad pose (write_tum_trajectory's checks).
+class TumTrajectoryStream {
+ public:
+  explicit TumTrajectoryStream(std::string path) : path_(std::move(path)), f_(path_, std::ios::binary | std::ios::trunc) {
+    require(f_.good(), path_ + ": cannot open for writing");
+    write(detail::kTumHeader);
+  }
+  void append(const StampedPose& p) {
+    write(detail::tum_row(path_, n_, p));
+    ++n_;
+  }
+  std::size_t size() const { return n_; }  ///< poses appended
+  const std::string& path() const { return path_; }
+
+ private:
+  void write(const std::string& row) {
+    f_.write(row.data(), static_cast<std::streamsize>(row.size()));
+    f_.flush();
+    require(f_.good(), path_ + ": write failed");
+  }
+  std::string path_;
+  std::ofstream f_;
+  std::size_t n_ = 0;
+};
 
 /// Reads a sequence in the EuRoC/ASL (or TUM-VI) layout; `dir` is the sequence folder holding
 /// mav0/, or mav0 itself. Reads cam0 (mandatory), cam1, cam2, ... (while the folders exist), imu0
