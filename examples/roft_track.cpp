@@ -21,6 +21,7 @@
 
 #include "common/cli.hpp"
 #include "common/features_csv.hpp"
+#include "common/hold_option.hpp"
 #include "common/progress.hpp"
 #include "common/refine_options.hpp"
 #include "common/warnings.hpp"
@@ -63,7 +64,8 @@ struct Args {
   int iters = 6, max_cnt = 150, frames = -1, threads = 0;
   double min_dist = 30;
   int equalize = -1;  // -1: by backend
-  double hold_contrast_dn = -1;  // -1: by backend (raft 2, klt 0)
+  roft::examples::HoldOption hold;  // --hold-contrast
+  double hold_contrast_dn = 0;      // resolved by backend (raft 2, klt 0)
   bool fb = false, images = true;
   roft::examples::RefineOptions refine;  // --refine, --refine-*
   bool refine_given = false;             // --refine given (else: by backend)
@@ -108,8 +110,7 @@ Args parse(int argc, char** argv) {
       a.equalize = cli.onoff(s, value());
     } else if (s == "--fb") {
       a.fb = cli.onoff(s, value());
-    } else if (s == "--hold-contrast") {
-      a.hold_contrast_dn = cli.number<double>(s, value(), 0.0, 255.0, "a contrast in DN in [0, 255]");
+    } else if (a.hold.parse(cli, s, value)) {
     } else if (a.refine.parse(cli, s, value)) {
       a.refine_given = a.refine_given || s == "--refine";
     } else if (s == "--frames") {
@@ -130,7 +131,7 @@ Args parse(int argc, char** argv) {
   if (!a.refine_given) a.refine.mode = a.flow == "raft" ? "anchor-drop" : "off";
   a.refine.check(cli, true, "");
   if (a.equalize < 0) a.equalize = a.flow == "klt";
-  if (a.hold_contrast_dn < 0) a.hold_contrast_dn = a.flow == "raft" ? 2.0 : 0.0;
+  a.hold_contrast_dn = a.hold.resolve(a.flow == "raft");
   return a;
 }
 

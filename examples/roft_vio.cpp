@@ -72,6 +72,7 @@
 
 #include "common/cli.hpp"
 #include "common/features_csv.hpp"
+#include "common/hold_option.hpp"
 #include "common/logging.hpp"
 #include "common/progress.hpp"
 #include "common/refine_options.hpp"
@@ -129,7 +130,8 @@ struct Options {
   int iters = 6;
   examples::RefineOptions refine;      // RAFT's refinement (--refine, --refine-*)
   std::string rejector = "both";       // RAFT's: kdtree, fransac or both
-  double hold_contrast_dn = -1;        // --hold-contrast; < 0: the tracker's default (RAFT 2, KLT 0)
+  examples::HoldOption hold;           // --hold-contrast (resolved to the tracker's default after parsing)
+  double hold_contrast_dn = 0;         // what the tracker uses
   bool features = false;
   estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
   bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
@@ -303,7 +305,7 @@ int main(int argc, char** argv) {
     else if (s == "--rejector")
       o.rejector = cli.choice<std::string>(s, value(), {{"kdtree", "kdtree"}, {"fransac", "fransac"}, {"both", "both"}});
     else if (s == "--features") o.features = true;
-    else if (s == "--hold-contrast") o.hold_contrast_dn = cli.number<double>(s, value(), 0.0, 255.0, "a contrast in DN in [0, 255]");
+    else if (o.hold.parse(cli, s, value)) {}
     else if (s == "--reanchor") {
       using R = estimator::FeatureManagerOptions::Reanchor;
       o.reanchor = cli.choice<R>(s, value(), {{"depth", R::KeepDepth}, {"point", R::KeepPoint}});
@@ -313,10 +315,10 @@ int main(int argc, char** argv) {
   }
   o.refine.check(cli, o.tracker == "raft" && o.replay.empty(),
                  o.replay.empty() ? "the refinement is the RAFT tracker's" : "--replay reads recorded tracks");
-  if (!o.replay.empty() && o.hold_contrast_dn >= 0)
+  if (!o.replay.empty() && o.hold.given())
     cli.usage_error("--hold-contrast has no effect: --replay reads recorded tracks");
   if (!o.replay.empty()) o.tracker = "replay", o.refine.mode = "off";
-  if (o.hold_contrast_dn < 0) o.hold_contrast_dn = o.tracker == "raft" ? 2.0 : 0.0;
+  o.hold_contrast_dn = o.hold.resolve(o.tracker == "raft");
   try {
     io::ReadPolicy policy;
     std::vector<std::string> warnings;

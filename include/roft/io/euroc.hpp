@@ -386,7 +386,6 @@ class TumTrajectoryStream {
     ++n_;
   }
   std::size_t size() const { return n_; }  ///< poses appended
-  const std::string& path() const { return path_; }
 
  private:
   void write(const std::string& row) {
