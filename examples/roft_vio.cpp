@@ -5,7 +5,8 @@
 //            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine off|on|drop|anchor|anchor-drop]
 //            [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F] [--refine-max-flat N]
 //            [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features] [--reanchor depth|point]
-//            [--init-frames window|all] [--replay FEATURES_CSV]
+//            [--init-frames window|all] [--replay FEATURES_CSV] [--bad-rows error|skip] [--unsorted error|sort]
+//            [--vision-gap S]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
@@ -48,11 +49,23 @@
 //                       solve_depth_m (median depth of the solved features after it, m),
 //                       solve_long_tracks (the frame's features with >= 4 observations in the window),
 //                       held (1: the tracker held the frame, --hold-contrast)
-//   events.txt          initialization attempts, resets, dropped frames
+//   events.txt          initialization attempts, resets, dropped frames, vision gaps (tracks across a gap
+//                       in the images that the IMU contradicted, restarted: docs/robustness.md)
 //   features.csv        with --features: timestamp_ns,id,u,v,x,y,vx,vy,track_count per feature per frame
 //   with ground truth:  metrics.json (ATE SE3 and RPE delta 1 frame, evo's definitions),
 //                       trajectory_xy.png (top view, ours green / KLT purple), ate_over_time.png
-// Exit status: 0 done, 1 failed (bad data, the estimator never initialized), 2 bad usage.
+// Faults in the data (docs/robustness.md): an image file that cannot be decoded is skipped with a
+// warning (counted: "unreadable" in the summary, unreadable_images in metrics.json) and the tracker
+// goes on from the last image it had; the readers' policies (roft/io/euroc.hpp) handle rows: a
+// missing image file or a duplicated timestamp is skipped with a warning, a timestamp out of order
+// or a malformed row (a non-finite value, a field that is not a number) is an error naming the file
+// and line, unless --unsorted sort (rows sorted, a warning each) or --bad-rows skip (the row dropped,
+// a warning each; the IMU gap it leaves is integrated over like any other).
+// SIGINT or SIGTERM: the run stops after the frame in progress and writes every file for what it
+// processed (metrics.json: "interrupted": "SIGINT", "images": how many were read); a second
+// signal ends it at once. trajectory.tum and features.csv are flushed frame by frame, the rest at the end.
+// Exit status: 0 done, 1 failed (bad data, the estimator never initialized), 2 bad usage,
+// 130 / 143 stopped by SIGINT / SIGTERM (outputs written).
 #include <omp.h>
 
 #include <nlohmann/json.hpp>
@@ -76,6 +89,7 @@
 #include "common/logging.hpp"
 #include "common/progress.hpp"
 #include "common/refine_options.hpp"
+#include "common/stop_signal.hpp"
 #include "common/warnings.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/eval/evaluate.hpp"
@@ -98,6 +112,7 @@ const char* kUsage =
     "                [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F] [--refine-max-flat N]\n"
     "                [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
+    "                [--bad-rows error|skip] [--unsorted error|sort] [--vision-gap S]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
     "  --config FILE     VINS-Mono / VINS-Fusion YAML (default " ROFT_DEFAULT_CONFIG ")\n"
@@ -118,7 +133,12 @@ const char* kUsage =
     "  --reanchor R      depth (default, VINS-Mono) or point: what a feature keeps when its anchor frame\n"
     "                    is marginalized (docs/estimator.md)\n"
     "  --init-frames F   window (default) or all (VINS-Mono): the frames the initialization aligns\n"
-    "  --replay FILE     no tracker: the feature messages of FILE (a features.csv written by --features)\n";
+    "  --replay FILE     no tracker: the feature messages of FILE (a features.csv written by --features)\n"
+    "  --bad-rows P      a malformed row of the dataset's CSVs (non-finite value, not a number, wrong field\n"
+    "                    count): error (default, naming file and line) or skip (dropped with a warning)\n"
+    "  --unsorted P      a row whose timestamp is before the previous row's: error (default) or sort\n"
+    "  --vision-gap S    after more than S s without a frame, tracks across the gap that the IMU contradicts\n"
+    "                    are restarted (default 0.5; 0: never checked, VINS-Mono; docs/robustness.md)\n";
 
 struct Options {
   std::string dataset = ROFT_DEFAULT_DATASET, config = ROFT_DEFAULT_CONFIG, tracker = "raft", out = "roft_vio_out";
@@ -135,6 +155,9 @@ struct Options {
   bool features = false;
   estimator::FeatureManagerOptions::Reanchor reanchor = estimator::FeatureManagerOptions{}.reanchor;
   bool init_all_frames = estimator::EstimatorParams{}.init_all_frames;
+  io::OnMalformed bad_rows = io::OnMalformed::error;
+  io::OnUnsorted unsorted = io::OnUnsorted::error;
+  double vision_gap_s = estimator::EstimatorParams{}.vision_gap_s;
 };
 
 /// The tracker, with each frame's feature message optionally appended to a CSV (roft_track's format).
@@ -147,7 +170,10 @@ struct RecordingTracker {
     frontend::FeatureFrame f = tracker.track(t_ns, img);
     if constexpr (requires { tracker.stats().held; }) held.push_back(tracker.stats().held);
     else held.push_back(0);
-    if (csv) examples::write_feature_rows(*csv, t_ns, f);
+    if (csv) {
+      examples::write_feature_rows(*csv, t_ns, f);
+      csv->flush();  // a run stopped at any point keeps every frame's features so far
+    }
     return f;
   }
 };
@@ -169,6 +195,8 @@ struct Result {
   std::vector<estimator::Event> events;
   std::vector<pipeline::FrameRecord> records;
   std::vector<std::uint8_t> held;  // per record
+  std::vector<std::string> unreadable;  // warnings: images that could not be decoded, skipped
+  int images = 0;                       // images read (of --frames); fewer when interrupted
   double wall_s = 0;
 };
 
@@ -177,6 +205,7 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
   estimator::EstimatorParams params = estimator::EstimatorParams::from_config(cfg);
   params.features.reanchor = o.reanchor;
   params.init_all_frames = o.init_all_frames;
+  params.vision_gap_s = o.vision_gap_s;
   estimator::SlidingWindow<10> est(params);
   pipeline::OdometryParams op;
   op.publish_hz = o.publish_hz >= 0 ? o.publish_hz : cfg.freq;
@@ -204,11 +233,16 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
   examples::ProgressBar bar(std::string("roft_vio (") + o.tracker + ")", n);
   const auto t0 = std::chrono::steady_clock::now();
   std::size_t imu = 0;
-  for (int k = 0; k < n; ++k) {
+  int k = 0;
+  for (; k < n && !examples::StopSignal::requested(); ++k) {
     const auto& e = images[static_cast<std::size_t>(k)];
     while (imu < ds.imu.size() && ds.imu[imu].t_ns <= e.t_ns) odo.add_imu(ds.imu[imu++]);
     const cv::Mat img = cv::imread(e.path, cv::IMREAD_GRAYSCALE);
-    require(!img.empty(), e.path + ": cannot read the image");
+    if (img.empty()) {  // a corrupt or truncated file: skipped, as a camera's dropped frame
+      r.unreadable.push_back(e.path + ": cannot decode the image (corrupt or not an image file); frame skipped");
+      bar.tick(k + 1);
+      continue;
+    }
     require(img.cols == cfg.image_width && img.rows == cfg.image_height,
             e.path + ": image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + ", the config " +
                 cfg.camera_path + " says " + std::to_string(cfg.image_width) + "x" + std::to_string(cfg.image_height));
@@ -216,8 +250,9 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
     take_states();
     bar.tick(k + 1);
   }
+  r.images = k;
   // The IMU just after the last image lets the estimator process it; then whatever still waits.
-  const std::int64_t t_last = n > 0 ? images[static_cast<std::size_t>(n - 1)].t_ns : 0;
+  const std::int64_t t_last = k > 0 ? images[static_cast<std::size_t>(k - 1)].t_ns : 0;
   while (imu < ds.imu.size() && ds.imu[imu].t_ns <= t_last + 50'000'000) odo.add_imu(ds.imu[imu++]);
   odo.finish();
   take_states();
@@ -234,6 +269,7 @@ const char* kind_name(estimator::Event::Kind k) {
     case estimator::Event::Kind::Initialized: return "initialized";
     case estimator::Event::Kind::Reset: return "reset";
     case estimator::Event::Kind::FrameDropped: return "frame dropped";
+    case estimator::Event::Kind::VisionGap: return "vision gap";
   }
   return "?";
 }
@@ -310,6 +346,12 @@ int main(int argc, char** argv) {
       using R = estimator::FeatureManagerOptions::Reanchor;
       o.reanchor = cli.choice<R>(s, value(), {{"depth", R::KeepDepth}, {"point", R::KeepPoint}});
     } else if (s == "--replay") o.replay = value();
+    else if (s == "--bad-rows")
+      o.bad_rows = cli.choice<io::OnMalformed>(s, value(), {{"error", io::OnMalformed::error}, {"skip", io::OnMalformed::skip}});
+    else if (s == "--unsorted")
+      o.unsorted = cli.choice<io::OnUnsorted>(s, value(), {{"error", io::OnUnsorted::error}, {"sort", io::OnUnsorted::sort}});
+    else if (s == "--vision-gap")
+      o.vision_gap_s = cli.number<double>(s, value(), 0.0, 3600.0, "a time in s in [0, 3600] (0: off)");
     else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
   }
@@ -319,8 +361,11 @@ int main(int argc, char** argv) {
     cli.usage_error("--hold-contrast has no effect: --replay reads recorded tracks");
   if (!o.replay.empty()) o.tracker = "replay", o.refine.mode = "off";
   o.hold_contrast_dn = o.hold.resolve(o.tracker == "raft");
+  const examples::StopSignal stop;  // SIGINT/SIGTERM: stop reading, write everything so far
   try {
     io::ReadPolicy policy;
+    policy.malformed = o.bad_rows;
+    policy.unsorted = o.unsorted;
     std::vector<std::string> warnings;
     policy.on_warning = [&](const std::string& w) { warnings.push_back(w); };
     const io::EurocDataset ds = io::read_euroc(o.dataset, policy);
@@ -375,12 +420,17 @@ int main(int argc, char** argv) {
       o.refine.with_flow(Raft(o.weights, vo), with_flow);
     }
     write_outputs(r, ds, o);
+    examples::print_warnings("roft_vio", r.unreadable);
+    if (stop.requested())
+      std::printf("roft_vio: interrupted by %s after %d of %d images; the outputs cover those\n", stop.name(), r.images,
+                  std::min<int>(o.frames, static_cast<int>(ds.cameras[0].images.size())));
     const std::int64_t t0 = ds.cameras[0].images.front().t_ns;
-    int inits = 0, resets = 0, dropped = 0;
+    int inits = 0, resets = 0, dropped = 0, gaps = 0;
     for (const auto& e : r.events) {
       inits += e.kind == estimator::Event::Kind::Initialized;
       resets += e.kind == estimator::Event::Kind::Reset;
       dropped += e.kind == estimator::Event::Kind::FrameDropped;
+      gaps += e.kind == estimator::Event::Kind::VisionGap;
       if (e.kind != estimator::Event::Kind::FrameDropped)
         std::printf("  %.2f s  %s: %s\n", 1e-9 * static_cast<double>(e.t_ns - t0), kind_name(e.kind), e.what.c_str());
     }
@@ -390,13 +440,13 @@ int main(int argc, char** argv) {
     for (const std::uint8_t h : r.held) held += h;
     const double nrec = std::max<double>(1, static_cast<double>(r.records.size()));
     std::printf("roft_vio: %zu images in %.1f s (%.1f frames/s): tracking %.1f ms/frame, estimator %.1f ms per "
-                "published frame (%d published, %d held); %zu poses, %d initialization(s), %d reset(s), %d dropped frame(s)\n",
+                "published frame (%d published, %d held, %zu unreadable); %zu poses, %d initialization(s), %d reset(s), %d dropped frame(s), %d vision gap(s)\n",
                 r.records.size(), r.wall_s, static_cast<double>(r.records.size()) / r.wall_s, track / nrec,
-                estimate / std::max(published, 1), published, held, r.states.size(), inits, resets, dropped);
+                estimate / std::max(published, 1), published, held, r.unreadable.size(), r.states.size(), inits, resets, dropped, gaps);
     std::printf("roft_vio: wrote %s/{trajectory.tum, trajectory.csv, frames.csv, events.txt}\n", o.out.c_str());
     if (r.states.empty()) {
       std::fprintf(stderr, "roft_vio: the estimator never initialized (see %s/events.txt)\n", o.out.c_str());
-      return 1;
+      return stop.requested() ? 128 + stop.received() : 1;
     }
     if (!ds.groundtruth.empty()) {
       std::vector<StampedPose> gt, est;
@@ -419,6 +469,10 @@ int main(int argc, char** argv) {
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
                           {"hold_contrast_dn", o.hold_contrast_dn},
                           {"held_frames", held},
+                          {"images", r.images},
+                          {"unreadable_images", r.unreadable.size()},
+                          {"read_warnings", warnings.size()},  // rows the readers skipped or sorted
+                          {"interrupted", stop.name()},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},
                           {"ate_rmse", ev.ate.stats.rmse},
@@ -433,6 +487,8 @@ int main(int argc, char** argv) {
                           {"sim3_scale", sim3_scale},
                           {"initializations", inits},
                           {"resets", resets},
+                          {"vision_gap_s", o.vision_gap_s},
+                          {"vision_gaps", gaps},
                           {"frames_per_second", static_cast<double>(r.records.size()) / r.wall_s},
                           {"track_ms", track / nrec},
                           {"estimate_ms", estimate / std::max(published, 1)}};
@@ -461,5 +517,5 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "roft_vio: %s\n", e.what());
     return 1;
   }
-  return 0;
+  return stop.requested() ? 128 + stop.received() : 0;
 }

@@ -259,7 +259,7 @@ if(TARGET roft_vio)
   # m, without it (VINS-Mono) a reset at 6.0 s ("only 0 features tracked") and 0.1233 m.
   set(_bo ${CMAKE_CURRENT_BINARY_DIR}/roft_vio_blackout)
   add_test(NAME examples.roft_vio.blackout_data
-           COMMAND ${ROFT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_blackout.py ${_mh01} ${_bo}_data 100 20)
+           COMMAND ${ROFT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_faults.py ${_mh01} ${_bo}_data blackout 100 20)
   set_tests_properties(examples.roft_vio.blackout_data PROPERTIES FIXTURES_SETUP roft_vio_blackout)
   add_test(NAME examples.roft_vio.blackout
            COMMAND $<TARGET_FILE:roft_vio> --dataset ${_bo}_data --tracker raft --frames 160 --out ${_bo}_raft)
@@ -267,7 +267,7 @@ if(TARGET roft_vio)
            COMMAND $<TARGET_FILE:roft_vio> --dataset ${_bo}_data --tracker klt --hold-contrast 2 --out ${_bo}_klt)
   set_tests_properties(examples.roft_vio.blackout examples.roft_vio.blackout_klt PROPERTIES
     FIXTURES_REQUIRED roft_vio_blackout
-    PASS_REGULAR_EXPRESSION "20 held\\).*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.00[0-9][0-9] m")
+    PASS_REGULAR_EXPRESSION "20 held, 0 unreadable\\).*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.00[0-9][0-9] m")
   # roft_track holds the same frames and says so.
   add_test(NAME examples.roft_track.blackout
            COMMAND $<TARGET_FILE:roft_track> ${_bo}_data --flow klt --hold-contrast 2 --frames 130 --no-images --out ${_bo}_track)
@@ -280,6 +280,59 @@ if(TARGET roft_vio)
   add_test(NAME examples.roft_vio.killed
            COMMAND sh -c "rm -rf '${_vout}_killed' && { $<TARGET_FILE:roft_vio> --tracker klt --out '${_vout}_killed' > /dev/null 2>&1 & p=$!; i=0; while [ $(cat '${_vout}_killed/trajectory.tum' 2>/dev/null | grep -c '^1') -lt 30 ] && [ $i -lt 1200 ]; do sleep 0.1; i=$((i+1)); done; kill -9 $p; wait $p; } ; echo killed with $(grep -c '^1' '${_vout}_killed/trajectory.tum') poses; test ! -e '${_vout}_killed/metrics.json' && $<TARGET_FILE:roft_eval> '${_mh01}/groundtruth.tum' '${_vout}_killed/trajectory.tum'")
   set_tests_properties(examples.roft_vio.killed PROPERTIES PASS_REGULAR_EXPRESSION "killed with [3-8][0-9] poses.*ATE")
+  # SIGINT / SIGTERM midway: the run stops after the frame in progress, writes every file for what it read
+  # (metrics.json says so; frames.csv has one row per image tracked) and exits 130 / 143.
+  foreach(_sig INT TERM)
+    set(_iout ${_vout}_sig${_sig})
+    add_test(NAME examples.roft_vio.interrupted_${_sig}
+             COMMAND sh -c "rm -rf '${_iout}' && { $<TARGET_FILE:roft_vio> --tracker klt --out '${_iout}' > '${_iout}.log' 2>&1 & p=$!; i=0; while [ $(cat '${_iout}/trajectory.tum' 2>/dev/null | grep -c '^1') -lt 30 ] && [ $i -lt 1200 ]; do sleep 0.1; i=$((i+1)); done; kill -${_sig} $p; wait $p; echo rc=$?; } ; cat '${_iout}.log'; grep -E '\"(images|interrupted|matched)\"' '${_iout}/metrics.json' | tr -d '\n'; echo; echo frames.csv rows $(($(wc -l < '${_iout}/frames.csv') - 1)); $<TARGET_FILE:roft_eval> '${_mh01}/groundtruth.tum' '${_iout}/trajectory.tum'")
+  endforeach()
+  set_tests_properties(examples.roft_vio.interrupted_INT PROPERTIES PASS_REGULAR_EXPRESSION
+    "rc=130.*interrupted by SIGINT after [0-9]+ of 200 images.*\"images\": [0-9]+,.*\"interrupted\": \"SIGINT\".*ATE")
+  set_tests_properties(examples.roft_vio.interrupted_TERM PROPERTIES PASS_REGULAR_EXPRESSION
+    "rc=143.*interrupted by SIGTERM after [0-9]+ of 200 images.*\"interrupted\": \"SIGTERM\".*ATE")
+  # Faults in the stream (docs/robustness.md; tests/make_faults.py on the bundled excerpt), each through the
+  # whole odometry. Measured on the Zen 5 (clean: KLT 0.0051 m, RAFT 0.0054): a 2 s gap in the images (40
+  # removed from 5 s on) KLT 0.0144 m (its tracks across the gap, which the IMU contradicts, restarted: a
+  # vision gap event; kept, as before, 0.2251); a 2 s blackout (black frames, held) RAFT 0.0157 (kept 0.0793);
+  # an unreadable image 0.0049; a duplicated image row 0.0051; image rows out of order, sorted 0.0051; a 0.5 s
+  # IMU gap 0.0059; 10 NaN IMU samples skipped 0.0050; the IMU clipped to +-7 m/s^2, +-0.2 rad/s for 1 s
+  # (271 values) 0.0307; IMU rows out of order, sorted 0.0051; a duplicated IMU row 0.0051.
+  set(_fo ${CMAKE_CURRENT_BINARY_DIR}/roft_vio_fault)
+  function(roft_fault_test name fault args regex)
+    add_test(NAME examples.roft_vio.fault_${name}
+             COMMAND sh -c "${ROFT_PYTHON} '${CMAKE_CURRENT_SOURCE_DIR}/make_faults.py' '${_mh01}' '${_fo}_${name}_data' ${fault} && $<TARGET_FILE:roft_vio> --dataset '${_fo}_${name}_data' ${args} --out '${_fo}_${name}' 2>&1; echo rc=$?")
+    set_tests_properties(examples.roft_vio.fault_${name} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}")
+  endfunction()
+  set(_ok "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.00[0-9][0-9] m.*rc=0")
+  roft_fault_test(image_gap "image-gap 100 40" "--tracker klt"
+    "vision gap: 2\\.10 s after the previous frame: the IMU contradicts the tracks across the gap.*0 reset\\(s\\).*1 vision gap\\(s\\).*ATE \\(SE3\\) rmse 0\\.01[0-9][0-9] m.*rc=0")
+  roft_fault_test(blackout_2s "blackout 100 40" "--tracker raft"
+    "vision gap: 2\\.10 s after the previous frame.*40 held, 0 unreadable.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.01[0-9][0-9] m.*rc=0")
+  roft_fault_test(image_corrupt "image-corrupt 100" "--tracker klt"
+    "1403636589763555584.png: cannot decode the image \\(corrupt or not an image file\\); frame skipped.*1 unreadable.*${_ok}")
+  roft_fault_test(image_duplicate "image-duplicate 100" "--tracker klt"
+    "cam0/data.csv:103: duplicate timestamp 1403636589763555584 \\(already at line 102\\); later row skipped.*${_ok}")
+  roft_fault_test(image_unsorted "image-swap 100" "--tracker klt --unsorted sort"
+    "cam0/data.csv:103: timestamp 1403636589763555584 is earlier than 1403636589813555456 at line 102; rows sorted by timestamp.*${_ok}")
+  roft_fault_test(imu_gap "imu-gap 5 0.5" "--tracker klt" "${_ok}")
+  roft_fault_test(imu_nan_error "imu-nan 5 10" "--tracker klt"
+    "imu0/data.csv:1202: field 2 \\(w_x\\): expected a finite number, got 'nan'.*rc=1")
+  roft_fault_test(imu_nan "imu-nan 5 10" "--tracker klt --bad-rows skip"
+    "imu0/data.csv:1202: field 2 \\(w_x\\): expected a finite number, got 'nan'; row skipped \\(and 9 more in this file\\).*${_ok}")
+  roft_fault_test(imu_saturated "imu-saturate 6 1 7 0.2" "--tracker klt"
+    "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-4][0-9][0-9] m.*rc=0")
+  roft_fault_test(imu_unsorted_error "imu-swap 5" "--tracker klt"
+    "imu0/data.csv:1203: timestamp 1403636589763559936 is earlier than 1403636589768560128 at line 1202; expected increasing timestamps.*rc=1")
+  roft_fault_test(imu_unsorted "imu-swap 5" "--tracker klt --unsorted sort" "rows sorted by timestamp.*${_ok}")
+  roft_fault_test(imu_duplicate "imu-duplicate 5" "--tracker klt"
+    "imu0/data.csv:1203: duplicate timestamp 1403636589763559936 \\(already at line 1202\\); later row skipped.*${_ok}")
+  roft_cli_error_test(examples.roft_vio.bad_bad_rows 2 "--bad-rows expects error or skip, got 'drop'"
+    "$<TARGET_FILE:roft_vio> --bad-rows drop")
+  roft_cli_error_test(examples.roft_vio.bad_vision_gap 2 "--vision-gap expects a time in s in \\[0, 3600\\] \\(0: off\\), got '-1'"
+    "$<TARGET_FILE:roft_vio> --vision-gap -1")
+  roft_cli_error_test(examples.roft_vio.bad_unsorted 2 "--unsorted expects error or sort, got 'yes'"
+    "$<TARGET_FILE:roft_vio> --unsorted yes")
   # --replay: the estimator alone on a recorded features.csv reproduces the tracked run bit for bit.
   add_test(NAME examples.roft_vio.replay
            COMMAND sh -c "rm -rf '${_vout}_rec' '${_vout}_rep' && $<TARGET_FILE:roft_vio> --tracker klt --frames 100 --features --out '${_vout}_rec' > /dev/null && $<TARGET_FILE:roft_vio> --frames 100 --replay '${_vout}_rec/features.csv' --out '${_vout}_rep' && cmp '${_vout}_rec/trajectory.csv' '${_vout}_rep/trajectory.csv' && cmp '${_vout}_rec/events.txt' '${_vout}_rep/events.txt' && echo replay identical")

@@ -205,6 +205,31 @@ TEST_SUITE("estimator") {
     CHECK(fm.inverse_depths().size() == 0);
   }
 
+  TEST_CASE("feature manager: restart_tracks_at (tracks across a gap the estimator does not trust)") {
+    FeatureManager<10> fm;
+    fm.add_frame(0, shifted_frame(0, 4, 0), 0.0);
+    fm.add_frame(1, shifted_frame(0, 4, 5), 0.0);
+    frontend::FeatureFrame f2 = shifted_frame(0, 3, 10);  // ids 0-2 tracked on, 3 ends in frame 1
+    f2.features.push_back(obs(7, Eigen::Vector2d(0.1, 0.1)));  // new in frame 2
+    fm.add_frame(2, f2, 0.001);
+    CHECK(fm.last_decision().tracked == 3);
+    CHECK(fm.restart_tracks_at(2) == 3);  // 0-2; not 3 (not in frame 2), not 7 (starts there)
+    for (int id : {0, 1, 2}) {
+      const estimator::FeatureTrack& t = fm.track(id);
+      CHECK(t.start_frame == 2);
+      REQUIRE(t.observations.size() == 1);
+      CHECK(t.observations[0].point == f2.features[static_cast<std::size_t>(id)].xyz1);
+      CHECK(t.observations[0].td == 0.001);
+      CHECK_FALSE(t.has_depth());
+      CHECK(t.status == DepthStatus::None);
+    }
+    CHECK(fm.track(3).observations.size() == 2);
+    CHECK(fm.track(3).start_frame == 0);
+    CHECK(fm.track(7).start_frame == 2);
+    CHECK(fm.restart_tracks_at(2) == 0);  // nothing left that began before frame 2
+    CHECK(fm.size() == 5);
+  }
+
   TEST_CASE("feature manager: triangulation accuracy against ground truth (noise-free and 1 px)") {
     std::mt19937 rng(3);
     const int frames = 6;

@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <random>
+#include <set>
+#include <string>
 
 #include "../test_support.hpp"
 #include "mh05_sim.hpp"
@@ -232,6 +234,88 @@ TEST_CASE("sliding window: bad input") {
     CHECK(est.initialized());
     for (const Event& e : est.events())
       if (e.kind == Event::Kind::Reset) CHECK(e.what == "only 0 features tracked in the newest frame");
+  }
+}
+
+// A gap in the images after the initialization (EstimatorParams::vision_gap_s; docs/robustness.md): the
+// frames of [4 s, 4 s + gap) are not given to the estimator, the IMU is. Measured (Zen 5, seed 3, 0.5 px):
+//   0.5 s, the simulator's tracks across it (right): kept, ATE 0.0061 m;
+//   0.5 s, the tracks across it moved by 25 px (a wrong match the tracker then follows, as KLT's across
+//     2 s on the real MH_01): their median r^T r 70.7 > 13.8, restarted, 0.0118 m (unchecked 0.0671);
+//   1 s: the camera turns 58 deg over it; checked against the IMU's prediction, not the frame before the
+//     gap, that is no rotation jump (unchecked: a reset, 1.18 m);
+//   2 s: no point stays in view, no track crosses: re-attached without a reset, 0.0066 m (unchecked, as
+//     VINS-Mono: "only 0 features tracked", a reset, 0.86 m).
+// Not caught: 14 of 141 tracks 25 px wrong across 1 s, which the solve absorbs in their depths (r^T r 5.0
+// and 3.3): 0.0295 m against 0.0066 for right ones.
+TEST_CASE("sliding window: a gap in the images, tracks across it checked against the IMU") {
+  const Sim s = make_analytic_sim({10.0, 0.5, false, 3});
+  struct Out {
+    int gaps = 0, resets = 0;
+    std::string what;
+    double ate = 0;
+  };
+  auto go = [&](double gap_s, bool wrong_tracks, double vision_gap_s) {
+    const std::int64_t gap_from = 4'000'000'000, gap_to = gap_from + static_cast<std::int64_t>(gap_s * 1e9);
+    EstimatorParams p = sim_params(s);
+    p.vision_gap_s = vision_gap_s;
+    SlidingWindow<10> est(p);
+    std::set<int> before;  // ids seen before the gap
+    std::size_t next = 0;
+    std::vector<Eigen::Vector3d> pe, pt;
+    for (const roft::frontend::FeatureFrame& f0 : s.frames) {
+      const std::int64_t t = f0.timestamp_ns - s.frames.front().timestamp_ns;
+      if (t >= gap_from && t < gap_to) continue;
+      roft::frontend::FeatureFrame f = f0;
+      for (auto& o : f.features) {
+        if (t < gap_from) before.insert(o.id);
+        else if (wrong_tracks && before.count(o.id)) o.xyz1.x() += 25.0 / 460.0;
+      }
+      roft::test::window::feed_imu(est, s, next, f.timestamp_ns);
+      if (const auto st = est.add_frame(f)) {
+        pe.push_back(st->p_w_b);
+        pt.push_back(s.motion(1e-9 * static_cast<double>(st->t_ns)).p_w_b);
+      }
+    }
+    REQUIRE(est.initialized());
+    REQUIRE(pe.size() > 60);
+    Out o;
+    o.gaps = count_events(est.events(), Event::Kind::VisionGap);
+    o.resets = count_events(est.events(), Event::Kind::Reset);
+    for (const Event& e : est.events())
+      if (e.kind == Event::Kind::VisionGap || e.kind == Event::Kind::Reset) o.what = e.what;
+    o.ate = align(pe, pt, false).rmse;
+    std::printf("[vision gap] %.1f s, tracks across %s, check %s: %d vision gap event(s), %d reset(s), ATE %.4f m%s%s\n",
+                gap_s, wrong_tracks ? "wrong by 25 px" : "right", vision_gap_s > 0 ? "on" : "off", o.gaps, o.resets,
+                o.ate, o.what.empty() ? "" : ": ", o.what.c_str());
+    return o;
+  };
+  SUBCASE("0.5 s: right tracks kept, wrong ones restarted") {
+    const Out right = go(0.5, false, 0.5), wrong = go(0.5, true, 0.5), unchecked = go(0.5, true, 0.0);
+    CHECK(right.gaps == 0);
+    CHECK(right.resets == 0);
+    CHECK(right.ate < 0.02);
+    CHECK(wrong.gaps == 1);
+    CHECK(wrong.what.find("0.55 s after the previous frame: the IMU contradicts the tracks across the gap") == 0);
+    CHECK(wrong.resets == 0);
+    CHECK(wrong.ate < 0.03);
+    CHECK(unchecked.gaps == 0);
+    CHECK(unchecked.ate > 2 * wrong.ate);
+  }
+  SUBCASE("1 s and 58 deg: the jump checks take the IMU's prediction") {
+    const Out checked = go(1.0, false, 0.5), unchecked = go(1.0, false, 0.0);
+    CHECK(checked.resets == 0);
+    CHECK(checked.ate < 0.02);
+    CHECK(unchecked.resets == 1);
+    CHECK(unchecked.what.find("rotation jump of 58.") == 0);
+  }
+  SUBCASE("2 s, nothing tracked across: re-attached, no reset") {
+    const Out checked = go(2.0, false, 0.5), unchecked = go(2.0, false, 0.0);
+    CHECK(checked.resets == 0);
+    CHECK(checked.gaps == 0);
+    CHECK(checked.ate < 0.02);
+    CHECK(unchecked.resets == 1);
+    CHECK(unchecked.what == "only 0 features tracked in the newest frame");
   }
 }
 

@@ -361,6 +361,24 @@ class FeatureManager {
     }
   }
 
+  /// Restarts every track observed in window frame `frame_index` that began before it: the track keeps
+  /// only that frame's observation (anchored there, no depth), as a feature first seen in it; returns
+  /// how many. The estimator's answer to tracks carried across a gap in the images that the IMU
+  /// contradicts (SlidingWindow, EstimatorParams::vision_gap_s).
+  int restart_tracks_at(int frame_index) {
+    int n = 0;
+    for (auto& [id, t] : features_) {
+      if (t.start_frame >= frame_index || t.end_frame() != frame_index) continue;
+      const FeaturePerFrame last = t.observations.back();
+      t.observations.assign(1, last);
+      t.start_frame = frame_index;
+      t.depth = -1;
+      t.status = DepthStatus::None;
+      ++n;
+    }
+    return n;
+  }
+
   /// Removes the features whose optimized depth came out negative (VINS-Mono's removeFailures);
   /// returns how many.
   int remove_failures() {

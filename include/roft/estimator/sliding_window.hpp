@@ -26,6 +26,9 @@
 //      new features, optimize (Ceres), marginalize, detect failures (Event Reset, everything
 //      cleared, initialization starts again), slide, remove features with negative depth, and return
 //      the newest frame's state.
+//   4. After a gap in the images (EstimatorParams::vision_gap_s, roft's addition): the tracks across it
+//      are checked against the IMU after the solve and restarted if it contradicts them (Event
+//      VisionGap), and too few tracked features is not a failure (docs/robustness.md).
 //
 // Parameter blocks (architecture.md, "The estimator's conventions"): pose [p_w_b, q_w_b (xyzw)] on
 // PoseManifold, speed-bias [v_w, ba, bg], extrinsic [p_b_c, q_b_c] on PoseManifold, td [s], inverse
@@ -43,7 +46,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -97,6 +102,21 @@ struct EstimatorParams {
   /// follows the IMU alone and accelerates away for seconds before any jump check fires.
   double max_speed = 0;
   double max_imu_factor_dt = 10.0;    ///< s; longer preintegrations get no IMU factor
+  /// A gap in the images (roft's addition; docs/robustness.md has the measurements): when the newest
+  /// frame follows the previous window frame by more than vision_gap_s (a blackout the tracker held,
+  /// dropped frames), the tracks it carries across the gap are checked after the solve. If the IMU
+  /// factor over the gap has r^T r above max_gap_imu_chi2 (chi^2 with 15 degrees of freedom: 37.7 is its
+  /// 99.9 % quantile), or the tracks' median reprojection error in the newest frame is above
+  /// max_gap_track_px (px at focal_length: the IMU won the solve and the tracks disagree with it), the
+  /// tracks are restarted in the newest frame (FeatureManager::restart_tracks_at), the values before the
+  /// solve restored, the frame solved again on the IMU alone over the gap, and a VisionGap event says so.
+  /// After a gap, fewer than min_tracked tracked features is not a failure (the IMU carried the state;
+  /// vision re-attaches from this frame: VINS-Mono resets there, and its re-initialization needs
+  /// motion), and the jump checks compare the frame with its IMU prediction, not with the frame before
+  /// the gap. 0 disables all three (VINS-Mono).
+  double vision_gap_s = 0.5;
+  double max_gap_imu_chi2 = 37.7;
+  double max_gap_track_px = 10.0;  ///< between right tracks' 6.7 px and wrong ones' 12.6-203 px, measured
   bool marginalize = true;            ///< false: frames leave the window without a prior (a baseline for tests)
   std::int64_t init_attempt_spacing_ns = 100'000'000;  ///< the next initialization attempt only after more than this (VINS-Mono: 0.1 s)
   /// true (VINS-Mono): the visual-inertial alignment runs over every frame after the last marginalized
@@ -147,7 +167,9 @@ struct State {
 };
 
 struct Event {
-  enum class Kind { InitFailed, Initialized, Reset, FrameDropped };
+  /// VisionGap: a frame after a gap in the images whose tracks across it the IMU contradicted; they were
+  /// restarted (EstimatorParams::vision_gap_s).
+  enum class Kind { InitFailed, Initialized, Reset, FrameDropped, VisionGap };
   std::int64_t t_ns = 0;  ///< the frame's timestamp
   Kind kind = Kind::InitFailed;
   std::string what;
@@ -218,6 +240,9 @@ class SlidingWindow {
       return std::nullopt;
     }
     const int k = frame_count_;
+    after_gap_ = k > 0 && params_.vision_gap_s > 0 &&
+                 1e-9 * static_cast<double>(frame.timestamp_ns - t_ns_[k - 1]) > params_.vision_gap_s;
+    gap_restarted_ = false;
     t_ns_[k] = frame.timestamp_ns;
     if (k == 0) {
       pre_[0].reset();
@@ -227,6 +252,8 @@ class SlidingWindow {
       for (const auto& s : steps) pre.push_back(s.dt, s.acc, s.gyr);
       pre_[k] = std::move(pre);
       propagate(k);
+      predicted_p_ = Eigen::Map<const Eigen::Vector3d>(pose_[k]);  // the jump checks' reference after a gap
+      predicted_q_ = Eigen::Map<const Eigen::Quaterniond>(pose_[k] + 3);
     }
     bool keyframe = true;
     try {
@@ -540,6 +567,16 @@ class SlidingWindow {
   }
 
   void optimize() {
+    // After a gap in the images (vision_gap_s), the values before the solve, to solve again from them
+    // if the tracks across the gap are restarted.
+    const bool check_gap = after_gap_ && !gap_restarted_ && frame_count_ > 0;
+    double pose0[N + 1][7], sb0[N + 1][9], ex0[7], td0[1];
+    if (check_gap) {
+      std::memcpy(pose0, pose_, sizeof pose_);
+      std::memcpy(sb0, sb_, sizeof sb_);
+      std::memcpy(ex0, ex_, sizeof ex_);
+      std::memcpy(td0, td_, sizeof td_);
+    }
     const auto t0 = Clock::now();
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -611,6 +648,45 @@ class SlidingWindow {
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
+    if (check_gap && imu[static_cast<std::size_t>(frame_count_)]) {
+      // The IMU factor over the gap, and the tracks across it (every projection into the newest frame:
+      // a track new in it has no residual yet), at the solved values (r^T r is unchanged by the gauge
+      // fix below).
+      const int k = frame_count_;
+      const double* blocks[4] = {pose_[k - 1], sb_[k - 1], pose_[k], sb_[k]};
+      Eigen::Matrix<double, 15, 1> r;
+      const double imu_chi2 = imu[static_cast<std::size_t>(k)]->Evaluate(blocks, r.data(), nullptr)
+                                  ? r.squaredNorm() : std::numeric_limits<double>::infinity();
+      std::vector<double> track_px;
+      for (const Proj& pr : proj) {
+        if (pr.j != k) continue;
+        const double* pb[5] = {pose_[pr.i], pose_[pr.j], ex_, &inv[pr.feature], td_};
+        double rp[2];
+        track_px.push_back(pr.f->Evaluate(pb, rp, nullptr)
+                               ? std::hypot(rp[0], rp[1]) / pr.f->sqrt_info() * params_.focal_length
+                               : std::numeric_limits<double>::infinity());
+      }
+      const double tracks_px = track_px.empty() ? 0.0 : roft::internal::quantile(track_px, 0.5);
+      if (!(imu_chi2 <= params_.max_gap_imu_chi2) || !(tracks_px <= params_.max_gap_track_px)) {
+        std::memcpy(pose_, pose0, sizeof pose_);
+        std::memcpy(sb_, sb0, sizeof sb_);
+        std::memcpy(ex_, ex0, sizeof ex_);
+        std::memcpy(td_, td0, sizeof td_);
+        const int n = features_.restart_tracks_at(k);
+        gap_restarted_ = true;
+        marginalize_old_ = true;  // the frame shares no feature with the window now: a keyframe
+        char what[300];
+        std::snprintf(what, sizeof what,
+                      "%.2f s after the previous frame: the IMU contradicts the tracks across the gap (IMU factor r^T r "
+                      "%.1f, limit %.1f; the tracks' median reprojection error %.1f px, limit %.1f), %d restarted",
+                      1e-9 * static_cast<double>(t_ns_[k] - t_ns_[k - 1]), imu_chi2, params_.max_gap_imu_chi2,
+                      tracks_px, params_.max_gap_track_px, n);
+        record(t_ns_[k], Event::Kind::VisionGap, what);
+        triangulate_all(false);
+        optimize();
+        return;
+      }
+    }
 
     // Write back: unit quaternions; without a prior the gauge (yaw and position of frame 0) is free:
     // keep frame 0's yaw and position (VINS-Mono's double2vector).
@@ -751,19 +827,23 @@ class SlidingWindow {
   // ---- failure detection and reset -----------------------------------------------------------
   std::string failure() const {
     const KeyframeDecision& d = features_.last_decision();
-    if (d.tracked < params_.min_tracked)
+    if (d.tracked < params_.min_tracked && !after_gap_)  // after a gap: re-attaching, not a failure
       return "only " + std::to_string(d.tracked) + " features tracked in the newest frame";
     const State s = state(N);
     if (s.ba.norm() > params_.max_ba) return "accelerometer bias " + std::to_string(s.ba.norm()) + " m/s^2 too large";
     if (s.bg.norm() > params_.max_bg) return "gyroscope bias " + std::to_string(s.bg.norm()) + " rad/s too large";
     if (!s.p_w_b.allFinite() || !s.q_w_b.coeffs().allFinite() || !s.v_w.allFinite()) return "non-finite state";
-    const double dp = (s.p_w_b - last_p_).norm();
+    // After a gap in the images the newest frame is compared with its IMU prediction, not with the frame
+    // before the gap (a camera may well turn 50 deg in 2 s).
+    const Eigen::Vector3d& ref_p = after_gap_ ? predicted_p_ : last_p_;
+    const Eigen::Quaterniond& ref_q = after_gap_ ? predicted_q_ : last_q_;
+    const double dp = (s.p_w_b - ref_p).norm();
     if (dp > params_.max_translation_jump) return "translation jump of " + std::to_string(dp) + " m";
-    const double dz = std::abs(s.p_w_b.z() - last_p_.z());
+    const double dz = std::abs(s.p_w_b.z() - ref_p.z());
     if (dz > params_.max_vertical_jump) return "vertical jump of " + std::to_string(dz) + " m";
     if (params_.max_speed > 0 && s.v_w.norm() > params_.max_speed)
       return "speed " + std::to_string(s.v_w.norm()) + " m/s above max_speed " + std::to_string(params_.max_speed) + " m/s";
-    const double dq = Eigen::AngleAxisd(last_q_.conjugate() * s.q_w_b).angle() * 180.0 / M_PI;
+    const double dq = Eigen::AngleAxisd(ref_q.conjugate() * s.q_w_b).angle() * 180.0 / M_PI;
     if (dq > params_.max_rotation_jump_deg) return "rotation jump of " + std::to_string(dq) + " deg";
     return {};
   }
@@ -846,6 +926,8 @@ class SlidingWindow {
 
   int frame_count_ = 0;
   bool initialized_ = false;
+  bool after_gap_ = false;      // the newest frame follows a gap in the images (vision_gap_s)
+  bool gap_restarted_ = false;  // and its tracks across the gap were restarted (once per frame)
   bool marginalize_old_ = true;
   bool has_init_attempt_ = false;
   std::int64_t last_init_attempt_ns_ = 0;
@@ -861,6 +943,8 @@ class SlidingWindow {
 
   Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero();
   Eigen::Quaterniond last_q_ = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d predicted_p_ = Eigen::Vector3d::Zero();  // the newest frame's IMU propagation (add_frame)
+  Eigen::Quaterniond predicted_q_ = Eigen::Quaterniond::Identity();
   AlignmentResult alignment_;
   std::vector<std::int64_t> alignment_t_ns_;
   std::deque<InitFrame> init_frames_;  // init_all_frames: every frame since the last marginalized oldest, until initialized
