@@ -9,6 +9,7 @@ option(ROFT_BUILD_TESTS "Build the doctest suite" ${PROJECT_IS_TOP_LEVEL})
 option(ROFT_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
 option(ROFT_BUILD_BENCHMARKS "Build the Google Benchmark targets" ${PROJECT_IS_TOP_LEVEL})
 option(ROFT_NATIVE "Compile roft's own tests, examples and benchmarks with -march=native" ON)
+option(ROFT_SANITIZE "Build roft's own tests, examples and benchmarks with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 set(ROFT_TORCH_TESTS "AUTO" CACHE STRING "Tests that run Debian's PyTorch (/usr/bin/python3): ON, OFF or AUTO")
 
 include(GNUInstallDirs)
@@ -36,6 +37,11 @@ target_link_libraries(roft INTERFACE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_j
 # and false -Wrestrict warnings on std::string concatenation (GCC bug 105329).
 add_library(roft_build_flags INTERFACE)
 target_compile_options(roft_build_flags INTERFACE -Wall -Wextra -Wno-maybe-uninitialized -Wno-restrict $<$<BOOL:${ROFT_NATIVE}>:-march=native>)
+if(ROFT_SANITIZE)  # every finding is fatal (-fno-sanitize-recover), so a test with one fails
+  set(_roft_san -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_compile_options(roft_build_flags INTERFACE ${_roft_san})
+  target_link_options(roft_build_flags INTERFACE ${_roft_san})
+endif()
 
 install(TARGETS roft EXPORT roftTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

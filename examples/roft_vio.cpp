@@ -62,8 +62,8 @@
 // and line, unless --unsorted sort (rows sorted, a warning each) or --bad-rows skip (the row dropped,
 // a warning each; the IMU gap it leaves is integrated over like any other).
 // SIGINT or SIGTERM: the run stops after the frame in progress and writes every file for what it
-// processed (metrics.json: "interrupted": "SIGINT", "images": how many were read); a second
-// signal ends it at once. trajectory.tum and features.csv are flushed frame by frame, the rest at the end.
+// processed (metrics.json: "interrupted": "SIGINT", "images": how many it got to, unreadable ones
+// included); a second SIGINT (SIGTERM) ends it at once. A signal after the last image stops nothing. trajectory.tum and features.csv are flushed frame by frame, the rest at the end.
 // Exit status: 0 done, 1 failed (bad data, the estimator never initialized), 2 bad usage,
 // 130 / 143 stopped by SIGINT / SIGTERM (outputs written).
 #include <omp.h>
@@ -196,7 +196,8 @@ struct Result {
   std::vector<pipeline::FrameRecord> records;
   std::vector<std::uint8_t> held;  // per record
   std::vector<std::string> unreadable;  // warnings: images that could not be decoded, skipped
-  int images = 0;                       // images read (of --frames); fewer when interrupted
+  int images = 0;                       // images read (of --frames, unreadable ones included)
+  bool interrupted = false;             // SIGINT/SIGTERM stopped the loop before the last image
   double wall_s = 0;
 };
 
@@ -229,6 +230,7 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
       tum.append({s.t_ns, s.p_w_b, s.q_w_b});
       r.states.push_back(s);
     }
+    for (auto& rec : odo.take_records()) r.records.push_back(rec);
   };
   examples::ProgressBar bar(std::string("roft_vio (") + o.tracker + ")", n);
   const auto t0 = std::chrono::steady_clock::now();
@@ -251,6 +253,7 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
     bar.tick(k + 1);
   }
   r.images = k;
+  r.interrupted = k < n;
   // The IMU just after the last image lets the estimator process it; then whatever still waits.
   const std::int64_t t_last = k > 0 ? images[static_cast<std::size_t>(k - 1)].t_ns : 0;
   while (imu < ds.imu.size() && ds.imu[imu].t_ns <= t_last + 50'000'000) odo.add_imu(ds.imu[imu++]);
@@ -258,7 +261,6 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
   take_states();
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.events = est.events();
-  r.records = odo.records();
   r.held = tracker.held;
   return r;
 }
@@ -421,8 +423,11 @@ int main(int argc, char** argv) {
     }
     write_outputs(r, ds, o);
     examples::print_warnings("roft_vio", r.unreadable);
-    if (stop.requested())
-      std::printf("roft_vio: interrupted by %s after %d of %d images; the outputs cover those\n", stop.name(), r.images,
+    // A signal after the last image was read stops nothing: the run completes as if none came.
+    const char* interrupted = r.interrupted ? stop.name() : "";
+    const int exit_ok = r.interrupted ? 128 + stop.received() : 0;
+    if (r.interrupted)
+      std::printf("roft_vio: interrupted by %s after %d of %d images; the outputs cover those\n", interrupted, r.images,
                   std::min<int>(o.frames, static_cast<int>(ds.cameras[0].images.size())));
     const std::int64_t t0 = ds.cameras[0].images.front().t_ns;
     int inits = 0, resets = 0, dropped = 0, gaps = 0;
@@ -446,7 +451,7 @@ int main(int argc, char** argv) {
     std::printf("roft_vio: wrote %s/{trajectory.tum, trajectory.csv, frames.csv, events.txt}\n", o.out.c_str());
     if (r.states.empty()) {
       std::fprintf(stderr, "roft_vio: the estimator never initialized (see %s/events.txt)\n", o.out.c_str());
-      return stop.requested() ? 128 + stop.received() : 1;
+      return r.interrupted ? exit_ok : 1;
     }
     if (!ds.groundtruth.empty()) {
       std::vector<StampedPose> gt, est;
@@ -472,7 +477,7 @@ int main(int argc, char** argv) {
                           {"images", r.images},
                           {"unreadable_images", r.unreadable.size()},
                           {"read_warnings", warnings.size()},  // rows the readers skipped or sorted
-                          {"interrupted", stop.name()},
+                          {"interrupted", interrupted},
                           {"dataset", ds.root},
                           {"matched", ev.ate.errors.size()},
                           {"ate_rmse", ev.ate.stats.rmse},
@@ -513,9 +518,9 @@ int main(int argc, char** argv) {
       eval::plot::plot_errors_over_time(o.out + "/ate_over_time.png", {es}, fe);
       std::printf("roft_vio: wrote %s/{metrics.json, trajectory_xy.png, ate_over_time.png}\n", o.out.c_str());
     }
+    return exit_ok;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "roft_vio: %s\n", e.what());
     return 1;
   }
-  return stop.requested() ? 128 + stop.received() : 0;
 }

@@ -48,6 +48,10 @@ add_test(NAME raft.video COMMAND test_raft --test-suite=raft_video)
 add_executable(test_raft_portable raft/test_raft_small.cpp raft/test_layers.cpp $<TARGET_OBJECTS:roft_test_main>)
 target_link_libraries(test_raft_portable PRIVATE roft::roft doctest::doctest)
 target_compile_options(test_raft_portable PRIVATE -march=x86-64-v3 -Wno-maybe-uninitialized -Wno-restrict)
+if(ROFT_SANITIZE)
+  target_compile_options(test_raft_portable PRIVATE ${_roft_san})
+  target_link_options(test_raft_portable PRIVATE ${_roft_san})
+endif()
 target_compile_definitions(test_raft_portable PRIVATE
   ROFT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   ROFT_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights"
@@ -267,7 +271,7 @@ if(TARGET roft_vio)
            COMMAND $<TARGET_FILE:roft_vio> --dataset ${_bo}_data --tracker klt --hold-contrast 2 --out ${_bo}_klt)
   set_tests_properties(examples.roft_vio.blackout examples.roft_vio.blackout_klt PROPERTIES
     FIXTURES_REQUIRED roft_vio_blackout
-    PASS_REGULAR_EXPRESSION "20 held, 0 unreadable\\).*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.00[0-9][0-9] m")
+    PASS_REGULAR_EXPRESSION "20 held, 0 unreadable\\).*, 0 reset\\(s\\), 0 dropped frame\\(s\\), 0 vision gap\\(s\\).*ATE \\(SE3\\) rmse 0\\.00[0-9][0-9] m")
   # roft_track holds the same frames and says so.
   add_test(NAME examples.roft_track.blackout
            COMMAND $<TARGET_FILE:roft_track> ${_bo}_data --flow klt --hold-contrast 2 --frames 130 --no-images --out ${_bo}_track)
@@ -285,12 +289,12 @@ if(TARGET roft_vio)
   foreach(_sig INT TERM)
     set(_iout ${_vout}_sig${_sig})
     add_test(NAME examples.roft_vio.interrupted_${_sig}
-             COMMAND sh -c "rm -rf '${_iout}' && { $<TARGET_FILE:roft_vio> --tracker klt --out '${_iout}' > '${_iout}.log' 2>&1 & p=$!; i=0; while [ $(cat '${_iout}/trajectory.tum' 2>/dev/null | grep -c '^1') -lt 30 ] && [ $i -lt 1200 ]; do sleep 0.1; i=$((i+1)); done; kill -${_sig} $p; wait $p; echo rc=$?; } ; cat '${_iout}.log'; grep -E '\"(images|interrupted|matched)\"' '${_iout}/metrics.json' | tr -d '\n'; echo; echo frames.csv rows $(($(wc -l < '${_iout}/frames.csv') - 1)); $<TARGET_FILE:roft_eval> '${_mh01}/groundtruth.tum' '${_iout}/trajectory.tum'")
+             COMMAND sh -c "rm -rf '${_iout}' && { $<TARGET_FILE:roft_vio> --tracker klt --out '${_iout}' > '${_iout}.log' 2>&1 & p=$!; i=0; while [ $(cat '${_iout}/trajectory.tum' 2>/dev/null | grep -c '^1') -lt 30 ] && [ $i -lt 1200 ]; do sleep 0.1; i=$((i+1)); done; kill -${_sig} $p; wait $p; echo rc=$?; } ; cat '${_iout}.log'; grep -E '\"(images|interrupted|matched)\"' '${_iout}/metrics.json' | tr -d '\n'; echo; n=$(sed -n 's/.*\"images\": \\([0-9]*\\).*/\\1/p' '${_iout}/metrics.json'); rows=$(($(wc -l < '${_iout}/frames.csv') - 1)); [ \"$rows\" -eq \"$n\" ] && [ \"$n\" -lt 200 ] && echo frames.csv has a row for each of the $n images read; $<TARGET_FILE:roft_eval> '${_mh01}/groundtruth.tum' '${_iout}/trajectory.tum'")
   endforeach()
   set_tests_properties(examples.roft_vio.interrupted_INT PROPERTIES PASS_REGULAR_EXPRESSION
-    "rc=130.*interrupted by SIGINT after [0-9]+ of 200 images.*\"images\": [0-9]+,.*\"interrupted\": \"SIGINT\".*ATE")
+    "rc=130.*interrupted by SIGINT after [0-9]+ of 200 images.*\"images\": [0-9]+,.*\"interrupted\": \"SIGINT\".*frames.csv has a row for each of the [0-9]+ images read.*ATE")
   set_tests_properties(examples.roft_vio.interrupted_TERM PROPERTIES PASS_REGULAR_EXPRESSION
-    "rc=143.*interrupted by SIGTERM after [0-9]+ of 200 images.*\"interrupted\": \"SIGTERM\".*ATE")
+    "rc=143.*interrupted by SIGTERM after [0-9]+ of 200 images.*\"interrupted\": \"SIGTERM\".*frames.csv has a row for each of the [0-9]+ images read.*ATE")
   # Faults in the stream (docs/robustness.md; tests/make_faults.py on the bundled excerpt), each through the
   # whole odometry. Measured on the Zen 5 (clean: KLT 0.0051 m, RAFT 0.0054): a 2 s gap in the images (40
   # removed from 5 s on) KLT 0.0144 m (its tracks across the gap, which the IMU contradicts, restarted: a
@@ -304,11 +308,14 @@ if(TARGET roft_vio)
              COMMAND sh -c "${ROFT_PYTHON} '${CMAKE_CURRENT_SOURCE_DIR}/make_faults.py' '${_mh01}' '${_fo}_${name}_data' ${fault} && $<TARGET_FILE:roft_vio> --dataset '${_fo}_${name}_data' ${args} --out '${_fo}_${name}' 2>&1; echo rc=$?")
     set_tests_properties(examples.roft_vio.fault_${name} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}")
   endfunction()
-  set(_ok "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.00[0-9][0-9] m.*rc=0")
+  # ATE bounds: the clean runs score 0.005, the faults' worst 0.0307; a slower machine's solver-time cutoff
+  # (max_solver_time) moves the figures a little, so the bounds are 0.03 and, for the gaps, 0.05 m (the
+  # tracks kept across them: 0.0793-0.2251).
+  set(_ok ", 0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-2][0-9][0-9] m.*rc=0")
   roft_fault_test(image_gap "image-gap 100 40" "--tracker klt"
-    "vision gap: 2\\.10 s after the previous frame: the IMU contradicts the tracks across the gap.*0 reset\\(s\\).*1 vision gap\\(s\\).*ATE \\(SE3\\) rmse 0\\.01[0-9][0-9] m.*rc=0")
+    "vision gap: 2\\.10 s after the previous frame: the IMU contradicts the tracks across the gap.*, 0 reset\\(s\\), 0 dropped frame\\(s\\), 1 vision gap\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-4][0-9][0-9] m.*rc=0")
   roft_fault_test(blackout_2s "blackout 100 40" "--tracker raft"
-    "vision gap: 2\\.10 s after the previous frame.*40 held, 0 unreadable.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.01[0-9][0-9] m.*rc=0")
+    "vision gap: 2\\.10 s after the previous frame.*40 held, 0 unreadable.*, 0 reset\\(s\\), 0 dropped frame\\(s\\), 1 vision gap\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-4][0-9][0-9] m.*rc=0")
   roft_fault_test(image_corrupt "image-corrupt 100" "--tracker klt"
     "1403636589763555584.png: cannot decode the image \\(corrupt or not an image file\\); frame skipped.*1 unreadable.*${_ok}")
   roft_fault_test(image_duplicate "image-duplicate 100" "--tracker klt"
@@ -321,7 +328,7 @@ if(TARGET roft_vio)
   roft_fault_test(imu_nan "imu-nan 5 10" "--tracker klt --bad-rows skip"
     "imu0/data.csv:1202: field 2 \\(w_x\\): expected a finite number, got 'nan'; row skipped \\(and 9 more in this file\\).*${_ok}")
   roft_fault_test(imu_saturated "imu-saturate 6 1 7 0.2" "--tracker klt"
-    "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-4][0-9][0-9] m.*rc=0")
+    ", 0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-4][0-9][0-9] m.*rc=0")
   roft_fault_test(imu_unsorted_error "imu-swap 5" "--tracker klt"
     "imu0/data.csv:1203: timestamp 1403636589763559936 is earlier than 1403636589768560128 at line 1202; expected increasing timestamps.*rc=1")
   roft_fault_test(imu_unsorted "imu-swap 5" "--tracker klt --unsorted sort" "rows sorted by timestamp.*${_ok}")

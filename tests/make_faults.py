@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Copies an EuRoC/ASL sequence with one fault injected, for roft_vio's fault tests
-(docs/robustness.md). Everything not named is copied unchanged; times are seconds after the first
-cam0 image.
+(docs/robustness.md). Everything not named is copied unchanged, but for the two CSVs (cam0, imu0),
+which are written back row by row (fields stripped of spaces; comment and blank lines first); times
+are seconds after the first cam0 image.
 
     make_faults.py SRC DST FAULT ARGS...
 

@@ -241,7 +241,8 @@ TEST_CASE("sliding window: bad input") {
 // frames of [4 s, 4 s + gap) are not given to the estimator, the IMU is. Measured (Zen 5, seed 3, 0.5 px):
 //   0.5 s, the simulator's tracks across it (right): kept, ATE 0.0061 m;
 //   0.5 s, the tracks across it moved by 25 px (a wrong match the tracker then follows, as KLT's across
-//     2 s on the real MH_01): their median r^T r 70.7 > 13.8, restarted, 0.0118 m (unchecked 0.0671);
+//     2 s on the real MH_01): their median reprojection error 12.6 px > 10, restarted, 0.0118 m
+//     (unchecked 0.0671);
 //   1 s: the camera turns 58 deg over it; checked against the IMU's prediction, not the frame before the
 //     gap, that is no rotation jump (unchecked: a reset, 1.18 m);
 //   2 s: no point stays in view, no track crosses: re-attached without a reset, 0.0066 m (unchecked, as

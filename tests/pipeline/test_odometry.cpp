@@ -85,11 +85,42 @@ TEST_SUITE("pipeline") {
       std::vector<estimator::State> s = odo.take_states();
       CHECK(s.size() == 18);
       CHECK(odo.take_states().empty());
-      CHECK(odo.records().size() == 20);
-      CHECK(odo.records()[5].published);
-      CHECK(odo.records()[5].estimated);
-      CHECK_FALSE(odo.records()[1].estimated);
+      const std::vector<pipeline::FrameRecord> rec = odo.take_records();
+      CHECK(rec.size() == 20);
+      CHECK(rec[5].published);
+      CHECK(rec[5].estimated);
+      CHECK_FALSE(rec[1].estimated);
+      CHECK(odo.take_records().empty());  // taken: not kept
     }
+  }
+
+  TEST_CASE("odometry: records are handed out once their frame is done, and not kept") {
+    // The IMU lags the images: a published frame waits for it, and so do the records after it.
+    FakeTracker trk;
+    FakeEstimator est;
+    pipeline::Odometry odo(trk, est);
+    cv::Mat img(8, 8, CV_8UC1, cv::Scalar(0));
+    std::vector<pipeline::FrameRecord> all;
+    for (int k = 0; k < 10; ++k) {
+      odo.add_image(2 * kMs + 50 * kMs * k, img);  // no IMU yet: every frame waits
+      CHECK(odo.take_records().empty());
+    }
+    CHECK(odo.pending() == 10);
+    for (int i = 0; i <= 120; ++i) {  // IMU at 200 Hz up to 0.6 s: frames 0-9 (at most 0.452 s) covered
+      odo.add_imu({5 * kMs * i, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.81)});
+      for (auto& r : odo.take_records()) all.push_back(r);
+    }
+    CHECK(odo.pending() == 0);
+    REQUIRE(all.size() == 10);
+    for (int k = 0; k < 10; ++k) {
+      CHECK(all[static_cast<std::size_t>(k)].t_ns == 2 * kMs + 50 * kMs * k);  // in image order, each once
+      CHECK(all[static_cast<std::size_t>(k)].published);
+    }
+    odo.add_image(600 * kMs, img);
+    odo.finish();
+    const std::vector<pipeline::FrameRecord> last = odo.take_records();
+    REQUIRE(last.size() == 1);
+    CHECK(last[0].t_ns == 600 * kMs);
   }
 
   TEST_CASE("odometry: VINS-Mono's rate control publishes every other 20 Hz frame at 10 Hz") {
@@ -123,13 +154,14 @@ TEST_SUITE("pipeline") {
     stream(odo, 20);
     odo.finish();
     CHECK(trk.calls == 20);
-    REQUIRE(odo.records().size() == 20);
+    const std::vector<pipeline::FrameRecord> rec = odo.take_records();
+    REQUIRE(rec.size() == 20);
     std::vector<std::int64_t> expect;
     for (int k : {0, 2, 4, 6, 13, 14, 15, 16, 17, 18}) expect.push_back(2 * kMs + 50 * kMs * k);
     CHECK(est.frames == expect);
     for (int k = 7; k <= 12; ++k) {
-      CHECK(odo.records()[static_cast<std::size_t>(k)].features == 0);
-      CHECK_FALSE(odo.records()[static_cast<std::size_t>(k)].published);
+      CHECK(rec[static_cast<std::size_t>(k)].features == 0);
+      CHECK_FALSE(rec[static_cast<std::size_t>(k)].published);
     }
     // Without rate control, every frame with features.
     FakeTracker t2;

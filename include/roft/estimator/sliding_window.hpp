@@ -254,6 +254,9 @@ class SlidingWindow {
       propagate(k);
       predicted_p_ = Eigen::Map<const Eigen::Vector3d>(pose_[k]);  // the jump checks' reference after a gap
       predicted_q_ = Eigen::Map<const Eigen::Quaterniond>(pose_[k] + 3);
+      // Without an IMU factor over the gap (optimize()'s rule) nothing would hold the frame: VINS-Mono's checks.
+      if (after_gap_ && (pre_[k]->sum_dt() > params_.max_imu_factor_dt || pre_[k]->samples().size() < 2))
+        after_gap_ = false;
     }
     bool keyframe = true;
     try {
@@ -533,6 +536,8 @@ class SlidingWindow {
                     " at the default depth";
     last_p_ = Eigen::Map<const Eigen::Vector3d>(pose_[N]);
     last_q_ = Eigen::Map<const Eigen::Quaterniond>(pose_[N] + 3);
+    predicted_p_ = last_p_;  // the prediction before the initialization was in no world frame
+    predicted_q_ = last_q_;
     return true;
   }
 
@@ -682,8 +687,10 @@ class SlidingWindow {
                       1e-9 * static_cast<double>(t_ns_[k] - t_ns_[k - 1]), imu_chi2, params_.max_gap_imu_chi2,
                       tracks_px, params_.max_gap_track_px, n);
         record(t_ns_[k], Event::Kind::VisionGap, what);
+        const double first_solve_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         triangulate_all(false);
-        optimize();
+        optimize();  // once: gap_restarted_ is set (this problem is not used again)
+        stats_.solve_ms += first_solve_ms;
         return;
       }
     }
@@ -759,7 +766,7 @@ class SlidingWindow {
     reprojection_stats(proj, inv);
     imu_stats(imu);
     depth_stats(inv);
-    stats_.newest_long_tracks = features_.last_decision().long_tracks;
+    stats_.newest_long_tracks = gap_restarted_ ? 0 : features_.last_decision().long_tracks;
   }
 
   /// stats_.depth_median_m: the median of 1 / inverse depth over the solved features (the lower middle

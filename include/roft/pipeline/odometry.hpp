@@ -8,7 +8,10 @@
 // IMU has reached its time t + td (the estimator interpolates the IMU at the frame time, so it
 // needs the first sample after it: VINS-Mono's getMeasurements waits the same way). Output: one
 // estimator::State per frame the estimator processed after its initialization, collected by
-// take_states(); events (initialization, resets) stay with the estimator.
+// take_states(), and one FrameRecord per image, collected by take_records() once its frame is done
+// (tracked and, if published, processed by the estimator); neither is kept after it is taken, so a
+// stream of any length runs in bounded memory when the caller takes them. Events (initialization,
+// resets) stay with the estimator.
 //
 // A frame without any feature (a tracker's held frame: frontend::TrackerParams::hold_contrast_dn, or a
 // replay's frame without a row) is not handed to the estimator and does not count in the rate
@@ -41,7 +44,9 @@
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <cstddef>
 #include <deque>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <utility>
@@ -125,7 +130,7 @@ class Odometry {
     rec.features = static_cast<int>(f.features.size());
     rec.published = !f.features.empty() && publish(t_ns);
     records_.push_back(rec);
-    if (rec.published) pending_.push_back({records_.size() - 1, std::move(f)});
+    if (rec.published) pending_.push_back({first_record_ + records_.size() - 1, std::move(f)});
     drain();
   }
 
@@ -135,8 +140,16 @@ class Odometry {
 
   /// The states produced since the last call.
   std::vector<estimator::State> take_states() { return std::exchange(states_, {}); }
-  /// One record per image so far.
-  const std::vector<FrameRecord>& records() const { return records_; }
+  /// The records of the images done since the last call, in image order: every image before the
+  /// oldest frame still waiting for the IMU (after finish(): every image).
+  std::vector<FrameRecord> take_records() {
+    const std::size_t done = pending_.empty() ? records_.size() : pending_.front().record - first_record_;
+    std::vector<FrameRecord> out(std::make_move_iterator(records_.begin()),
+                                 std::make_move_iterator(records_.begin() + static_cast<std::ptrdiff_t>(done)));
+    records_.erase(records_.begin(), records_.begin() + static_cast<std::ptrdiff_t>(done));
+    first_record_ += done;
+    return out;
+  }
   /// Frames tracked but not yet handed to the estimator (waiting for the IMU).
   std::size_t pending() const { return pending_.size(); }
 
@@ -170,7 +183,7 @@ class Odometry {
       const Pending& p = pending_.front();
       const std::int64_t t_imu = p.frame.timestamp_ns + static_cast<std::int64_t>(std::llround(estimator_.td() * 1e9));
       if (!all && (!has_imu_ || last_imu_ns_ < t_imu)) break;
-      FrameRecord& rec = records_[p.record];
+      FrameRecord& rec = records_[p.record - first_record_];
       const auto t0 = Clock::now();
       const std::optional<estimator::State> s = estimator_.add_frame(p.frame);
       rec.estimate_ms = ms_since(t0);
@@ -193,7 +206,7 @@ class Odometry {
   }
 
   struct Pending {
-    std::size_t record;
+    std::size_t record;  // absolute index of the image (records_[record - first_record_])
     frontend::FeatureFrame frame;
   };
 
@@ -202,7 +215,8 @@ class Odometry {
   OdometryParams params_;
   std::deque<Pending> pending_;
   std::vector<estimator::State> states_;
-  std::vector<FrameRecord> records_;
+  std::deque<FrameRecord> records_;  // not yet taken; records_.front() is image first_record_
+  std::size_t first_record_ = 0;
   bool has_imu_ = false, has_image_ = false, has_first_pub_ = false;
   std::int64_t last_imu_ns_ = 0, last_image_ns_ = 0, first_pub_ns_ = 0;
   int pub_count_ = 0;
