@@ -273,7 +273,7 @@ inline std::vector<unsigned char> serialize_safetensors(const std::vector<Tensor
   std::memcpy(out.data() + 8, h.data(), h.size());
   unsigned char* p = out.data() + 8 + h.size();
   for (const auto& t : tensors) {
-    std::memcpy(p, t.values.data(), t.values.size() * sizeof(float));
+    if (!t.values.empty()) std::memcpy(p, t.values.data(), t.values.size() * sizeof(float));  // data() may be null
     p += t.values.size() * sizeof(float);
   }
   return out;
