@@ -63,7 +63,8 @@
 // a warning each; the IMU gap it leaves is integrated over like any other).
 // SIGINT or SIGTERM: the run stops after the frame in progress and writes every file for what it
 // processed (metrics.json: "interrupted": "SIGINT", "images": how many it got to, unreadable ones
-// included); a second SIGINT (SIGTERM) ends it at once. A signal after the last image stops nothing. trajectory.tum and features.csv are flushed frame by frame, the rest at the end.
+// included); a second SIGINT (SIGTERM) ends it at once. A signal after the last image stops nothing.
+// trajectory.tum and features.csv are flushed frame by frame, the rest written at the end.
 // Exit status: 0 done, 1 failed (bad data, the estimator never initialized), 2 bad usage,
 // 130 / 143 stopped by SIGINT / SIGTERM (outputs written).
 #include <omp.h>

@@ -254,9 +254,8 @@ class SlidingWindow {
       propagate(k);
       predicted_p_ = Eigen::Map<const Eigen::Vector3d>(pose_[k]);  // the jump checks' reference after a gap
       predicted_q_ = Eigen::Map<const Eigen::Quaterniond>(pose_[k] + 3);
-      // Without an IMU factor over the gap (optimize()'s rule) nothing would hold the frame: VINS-Mono's checks.
-      if (after_gap_ && (pre_[k]->sum_dt() > params_.max_imu_factor_dt || pre_[k]->samples().size() < 2))
-        after_gap_ = false;
+      // Without an IMU factor over the gap nothing would hold the frame: VINS-Mono's checks.
+      if (after_gap_ && !gets_imu_factor(*pre_[k])) after_gap_ = false;
     }
     bool keyframe = true;
     try {
@@ -615,7 +614,7 @@ class SlidingWindow {
       ImuPreintegration& pre = *pre_[k];
       const Eigen::Map<const Eigen::Vector3d> ba(sb_[k - 1] + 3), bg(sb_[k - 1] + 6);
       if (pre.bias_moved_far(ba, bg)) pre.repropagate(ba, bg);
-      if (pre.sum_dt() > params_.max_imu_factor_dt || pre.samples().size() < 2) continue;
+      if (!gets_imu_factor(pre)) continue;
       imu[static_cast<std::size_t>(k)] = std::make_shared<ImuFactor>(pre, params_.noise.gravity_w());
       problem.AddResidualBlock(imu[static_cast<std::size_t>(k)].get(), nullptr, pose_[k - 1], sb_[k - 1], pose_[k],
                                sb_[k]);
@@ -658,19 +657,11 @@ class SlidingWindow {
       // a track new in it has no residual yet), at the solved values (r^T r is unchanged by the gauge
       // fix below).
       const int k = frame_count_;
-      const double* blocks[4] = {pose_[k - 1], sb_[k - 1], pose_[k], sb_[k]};
-      Eigen::Matrix<double, 15, 1> r;
-      const double imu_chi2 = imu[static_cast<std::size_t>(k)]->Evaluate(blocks, r.data(), nullptr)
-                                  ? r.squaredNorm() : std::numeric_limits<double>::infinity();
+      constexpr double kFailed = std::numeric_limits<double>::infinity();  // an evaluation that failed
+      const double imu_chi2 = imu_factor_chi2(*imu[static_cast<std::size_t>(k)], k).value_or(kFailed);
       std::vector<double> track_px;
-      for (const Proj& pr : proj) {
-        if (pr.j != k) continue;
-        const double* pb[5] = {pose_[pr.i], pose_[pr.j], ex_, &inv[pr.feature], td_};
-        double rp[2];
-        track_px.push_back(pr.f->Evaluate(pb, rp, nullptr)
-                               ? std::hypot(rp[0], rp[1]) / pr.f->sqrt_info() * params_.focal_length
-                               : std::numeric_limits<double>::infinity());
-      }
+      for (const Proj& pr : proj)
+        if (pr.j == k) track_px.push_back(reprojection_error_px(pr, inv).value_or(kFailed));
       const double tracks_px = track_px.empty() ? 0.0 : roft::internal::quantile(track_px, 0.5);
       if (!(imu_chi2 <= params_.max_gap_imu_chi2) || !(tracks_px <= params_.max_gap_track_px)) {
         std::memcpy(pose_, pose0, sizeof pose_);
@@ -786,14 +777,35 @@ class SlidingWindow {
     int n = 0;
     for (int k = 1; k <= N; ++k) {
       if (!imu[static_cast<std::size_t>(k)]) continue;
-      const double* blocks[4] = {pose_[k - 1], sb_[k - 1], pose_[k], sb_[k]};
-      Eigen::Matrix<double, 15, 1> r;
-      if (!imu[static_cast<std::size_t>(k)]->Evaluate(blocks, r.data(), nullptr)) continue;
-      stats_.imu_chi2_max = std::max(stats_.imu_chi2_max, r.squaredNorm());
-      stats_.imu_chi2_mean += r.squaredNorm();
+      const std::optional<double> chi2 = imu_factor_chi2(*imu[static_cast<std::size_t>(k)], k);
+      if (!chi2) continue;
+      stats_.imu_chi2_max = std::max(stats_.imu_chi2_max, *chi2);
+      stats_.imu_chi2_mean += *chi2;
       ++n;
     }
     if (n > 0) stats_.imu_chi2_mean /= n;
+  }
+
+  /// Whether a frame's preintegration becomes an IMU factor in the solve (VINS-Mono: not over 10 s).
+  bool gets_imu_factor(const ImuPreintegration& pre) const {
+    return pre.sum_dt() <= params_.max_imu_factor_dt && pre.samples().size() >= 2;
+  }
+  /// r^T r of the IMU factor between window frames k - 1 and k at the current values (nullopt: the
+  /// evaluation failed).
+  std::optional<double> imu_factor_chi2(const ImuFactor& f, int k) const {
+    const double* blocks[4] = {pose_[k - 1], sb_[k - 1], pose_[k], sb_[k]};
+    Eigen::Matrix<double, 15, 1> r;
+    if (!f.Evaluate(blocks, r.data(), nullptr)) return std::nullopt;
+    return r.squaredNorm();
+  }
+  /// A projection factor's reprojection error at the current values, px at focal_length (nullopt: the
+  /// evaluation failed).
+  template <class P>
+  std::optional<double> reprojection_error_px(const P& pr, const Eigen::VectorXd& inv) const {
+    const double* blocks[5] = {pose_[pr.i], pose_[pr.j], ex_, &inv[pr.feature], td_};
+    double r[2];
+    if (!pr.f->Evaluate(blocks, r, nullptr)) return std::nullopt;
+    return std::hypot(r[0], r[1]) / pr.f->sqrt_info() * params_.focal_length;
   }
 
   /// stats_.reprojection_*: every projection factor evaluated at the solved values.
@@ -801,12 +813,8 @@ class SlidingWindow {
   void reprojection_stats(const std::vector<P>& proj, const Eigen::VectorXd& inv) {
     std::vector<double> e;
     e.reserve(proj.size());
-    for (const P& pr : proj) {
-      const double* blocks[5] = {pose_[pr.i], pose_[pr.j], ex_, &inv[pr.feature], td_};
-      double r[2];
-      if (!pr.f->Evaluate(blocks, r, nullptr)) continue;
-      e.push_back(std::hypot(r[0], r[1]) / pr.f->sqrt_info() * params_.focal_length);
-    }
+    for (const P& pr : proj)
+      if (const std::optional<double> px = reprojection_error_px(pr, inv)) e.push_back(*px);
     stats_.reprojection_median_px = stats_.reprojection_p90_px = 0;
     if (e.empty()) return;
     stats_.reprojection_median_px = roft::internal::quantile(e, 0.5);

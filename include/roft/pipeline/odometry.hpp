@@ -43,8 +43,8 @@
 #include <chrono>
 #include <cmath>
 #include <concepts>
-#include <cstdint>
 #include <cstddef>
+#include <cstdint>
 #include <deque>
 #include <iterator>
 #include <optional>
