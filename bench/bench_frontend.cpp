@@ -8,7 +8,8 @@
 // frame's intensity/gradient images plus the refinement of 150 points from KLT's estimates offset by
 // 0.7 px, (0.5, -0.5) (a base that errs as RAFT-small at scale 0.5 does). BM_RefineImage: the image preparation
 // alone. BM_AnchoredFlowOverhead150: the same for flow::AnchoredFlow with drop_untrusted (roft_vio's
-// default): a track's second frame, its step refinement plus the alignment of its first patch.
+// default): a track's second frame, its step refinement plus the alignment of its first patch
+// (translation, or warped: AnchorParams::warp).
 // BM_KdTreeRejector150 / BM_FundamentalRansac150 / BM_BothRejectors150: the rejectors on the KLT
 // correspondences (normalized points at EuRoC's cam0 focal length). Single-threaded (the refinement
 // has no parallel loop).
@@ -126,18 +127,23 @@ struct OffsetFlow {
   }
 };
 
-/// Arg: 0 the absolute gates (estimate_noise off), 1 the noise-relative ones (the default).
+/// Args: (0 the absolute gates (estimate_noise off), 1 the noise-relative ones (the default);
+///        the anchor's warp: 0 translation (the default), 1 similarity, 2 affine).
 void BM_AnchoredFlowOverhead150(benchmark::State& state) {
   const Pair& p = pair();
   roft::flow::RefineParams rp;
   rp.drop_untrusted = true;
   rp.estimate_noise = state.range(0) == 1;
+  roft::flow::AnchorParams ap;
+  ap.warp = state.range(1) == 2   ? roft::flow::PatchWarp::affine
+            : state.range(1) == 1 ? roft::flow::PatchWarp::similarity
+                                  : roft::flow::PatchWarp::translation;
   std::vector<Eigen::Vector2f> flow(p.points.size()), q2(p.points.size());
   std::vector<std::uint8_t> ok(p.points.size());
   int anchored = 0;
   for (auto _ : state) {
     state.PauseTiming();
-    roft::flow::AnchoredFlow<OffsetFlow> af(OffsetFlow{&p}, rp);
+    roft::flow::AnchoredFlow<OffsetFlow> af(OffsetFlow{&p}, rp, ap);
     af.reset(p.a);
     af.track(p.b, p.points, flow, ok);  // the tracks start (anchored on frame a)
     for (std::size_t i = 0; i < q2.size(); ++i) q2[i] = p.points[i] + flow[i];
@@ -149,7 +155,13 @@ void BM_AnchoredFlowOverhead150(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(p.points.size());
   state.counters["anchored"] = anchored;
 }
-BENCHMARK(BM_AnchoredFlowOverhead150)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_AnchoredFlowOverhead150)
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->ArgNames({"noise", "warp"})
+    ->Unit(benchmark::kMillisecond);
 
 struct Correspondences {
   std::vector<Eigen::Vector2f> prev_px, cur_px;

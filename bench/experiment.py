@@ -63,11 +63,18 @@ TRACKERS = {
     # raft-flatkept with KLT's 21x21 patches
     "raft-21": ["--tracker", "raft", "--refine-noise", "on", "--refine-window", "10", "--refine-max-flat", "-1",
                 "--hold-contrast", "0"],
+    # the default before 2026-12-24: the anchor patches only translated (flow::PatchWarp, docs/frontend.md section 11)
+    "raft-translation": ["--tracker", "raft", "--refine-warp", "translation"],
+    # the default's affine anchors updated in every frame (no F test)
+    "raft-affine-always": ["--tracker", "raft", "--refine-warp", "affine", "--refine-warp-f", "0"],
+    "raft-similarity": ["--tracker", "raft", "--refine-warp", "similarity"],
     "klt": ["--tracker", "klt"],
 }
 LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracked", "raft-flatkept": "RAFT (roft), flat tracks kept",
           "raft-abs": "RAFT (roft), absolute gates", "raft-paper": "RAFT (paper)",
           "raft-refined": "RAFT refined", "raft-smooth": "RAFT (roft), smoothed", "raft-21": "RAFT (roft), 21x21",
+          "raft-translation": "RAFT (roft), translated anchors", "raft-affine-always": "RAFT (roft), affine anchors, no F test",
+          "raft-similarity": "RAFT (roft), similarity anchors",
           "klt": "KLT"}
 
 
@@ -434,9 +441,12 @@ def report(args):
              f"(10 Hz to the estimator; {config_summary('euroc_mono_imu.yaml')}), "
              "evaluated as evo does (`evo_ape euroc GT EST -a`, `evo_rpe euroc GT EST -a --delta 1 --delta_unit f`, "
              "translation, metres). Trackers: **RAFT (roft)** = `roft_vio --tracker raft`, the default: RAFT (paper) with "
-             "`flow::AnchoredFlow` (sub-pixel alignment frame to frame and against each track's first patch, a point "
+             "`flow::AnchoredFlow` (sub-pixel alignment frame to frame and against each track's first patch, "
+             "affine-warped where an F test says the warp fits it better, since 2026-12-24; a point "
              "neither accepts is lost; gates relative to each frame's estimated noise) and the KD-tree then "
-             "fundamental-matrix RANSAC rejectors; **RAFT (roft), absolute gates** = the default before 2026-12-21 "
+             "fundamental-matrix RANSAC rejectors; **RAFT (roft), translated anchors** = the default before 2026-12-24 "
+             "(`--refine-warp translation`: the first patch only moved); "
+             "**RAFT (roft), absolute gates** = the default before 2026-12-21 "
              "(`--refine-noise off`: the alignments' NCC and convergence gates in absolute units); "
              "**RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
              "warm start, KD-tree motion rejector (the paper's Algorithm 1); **RAFT refined** = the same with "

@@ -183,6 +183,7 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
     if constexpr (requires { tracker.flow().anchor_stats(); }) {
       const roft::flow::AnchorStats& as = tracker.flow().anchor_stats();
       anchor.anchored += as.anchored, anchor.reanchored += as.reanchored, anchor.started += as.started;
+      anchor.warped += as.warped;
       anchor.dropped += as.dropped, anchor.drop_vetoed += as.drop_vetoed;
       anchor.flat_dropped += as.flat_dropped, anchor.flat_vetoed += as.flat_vetoed;
     }
@@ -213,10 +214,11 @@ void run(Tracker& tracker, const roft::io::CameraStream& stream, const Args& a, 
                 refine.refined, refine.refined ? refine.mean_correction_px / refine.refined : 0.0, refine.outside, refine.flat,
                 refine.diverged, refine.moved_too_far, refine.low_correlation);
   if constexpr (requires { tracker.flow().anchor_stats(); })
-    std::printf("  anchor: %d corrected against their first patch, %d re-anchored, %d started; %d lost (no alignment "
-                "accepted them), %d kept by the veto; %d lost flat (too long without texture), %d of them kept by the veto\n",
-                anchor.anchored, anchor.reanchored, anchor.started, anchor.dropped, anchor.drop_vetoed, anchor.flat_dropped,
-                anchor.flat_vetoed);
+    std::printf("  anchor: %d corrected against their first patch (%d with the warp updated), %d re-anchored, %d started; "
+                "%d lost (no alignment accepted them), %d kept by the veto; %d lost flat (too long without texture), %d of "
+                "them kept by the veto\n",
+                anchor.anchored, anchor.warped, anchor.reanchored, anchor.started, anchor.dropped, anchor.drop_vetoed,
+                anchor.flat_dropped, anchor.flat_vetoed);
 }
 
 template <class Camera, class Flow>

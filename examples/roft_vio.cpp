@@ -472,6 +472,10 @@ int main(int argc, char** argv) {
                           {"refine_half_window", raft_refined ? o.refine.half_window : 0},
                           {"refine_max_drop_fraction", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_drop_fraction : 0.0},
                           {"refine_max_flat_frames", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_flat_frames : -1},
+                          {"refine_warp", raft_refined && o.refine.anchored() ? (o.refine.warp == flow::PatchWarp::affine ? "affine"
+                                          : o.refine.warp == flow::PatchWarp::similarity ? "similarity" : "translation") : "none"},
+                          {"refine_warp_min_f", raft_refined && o.refine.anchored() && o.refine.warp != flow::PatchWarp::translation
+                                                    ? o.refine.warp_min_f : 0.0},
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
                           {"hold_contrast_dn", o.hold_contrast_dn},
                           {"held_frames", held},

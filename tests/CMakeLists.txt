@@ -73,7 +73,8 @@ roft_test(test_frontend frontend/test_rejectors.cpp frontend/test_feature_tracke
 add_test(NAME frontend COMMAND test_frontend --test-suite=frontend)
 add_test(NAME eval.epipolar COMMAND test_frontend --test-suite=eval)
 add_test(NAME raft.small COMMAND test_raft --test-suite=raft_small)
-roft_test(test_flow flow/test_photometric_refinement.cpp flow/test_anchored_refinement.cpp flow/test_image_statistics.cpp)
+roft_test(test_flow flow/test_photometric_refinement.cpp flow/test_anchored_refinement.cpp flow/test_patch_warp.cpp
+          flow/test_image_statistics.cpp)
 add_test(NAME flow.refinement COMMAND test_flow)
 
 if(_torch)
@@ -234,9 +235,10 @@ if(TARGET roft_vio)
   # VINS-Mono's published run scores 0.004-0.005 m (SE3) over this window; the bound is 0.02 m (issue 7).
   set_tests_properties(examples.roft_vio.klt PROPERTIES PASS_REGULAR_EXPRESSION
     "0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
-  # The default RAFT tracker (anchored refinement with drop under noise-relative gates, KD-tree + F-RANSAC;
-  # docs/frontend.md sections 6 and 8): 0.0040 m over these 120 frames, 0.0054 over all 200 (with the absolute
-  # gates of before 0.0051 / 0.0057; the paper's tracker 0.0082 / 0.0144, KLT 0.0051 over 200).
+  # The default RAFT tracker (anchored refinement with affine-warped anchors and drop under noise-relative
+  # gates, KD-tree + F-RANSAC; docs/frontend.md sections 6, 8 and 11): 0.0037 m over these 120 frames, 0.0049
+  # over all 200 (translated anchors, the default before 2026-12-24: 0.0040 / 0.0054; with the absolute gates
+  # of before 0.0051 / 0.0057; the paper's tracker 0.0082 / 0.0144, KLT 0.0051 over 200).
   add_test(NAME examples.roft_vio.raft
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames 120 --out ${_vout}_raft)
   set_tests_properties(examples.roft_vio.raft PROPERTIES PASS_REGULAR_EXPRESSION
@@ -246,9 +248,9 @@ if(TARGET roft_vio)
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine off --rejector kdtree --frames 120 --out ${_vout}_paper)
   set_tests_properties(examples.roft_vio.raft_paper PROPERTIES PASS_REGULAR_EXPRESSION
     "tracker raft, KD-tree rejector.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
-  # The anchored refinement without drop, KD-tree alone: 0.0051 m over these 120 frames (2026-12-21, noise-relative
-  # gates); with the absolute gates over all 200 frames 0.0083 m (RAFT alone 0.0144, RefinedFlow 0.0096, KLT 0.0050;
-  # docs/frontend.md).
+  # The anchored refinement without drop, KD-tree alone: 0.0065 m over these 120 frames with affine anchors
+  # (2026-12-24; 0.0051 with translated ones, 2026-12-21, noise-relative gates); with the absolute gates and
+  # translated anchors over all 200 frames 0.0083 m (RAFT alone 0.0144, RefinedFlow 0.0096, KLT 0.0050; docs/frontend.md).
   add_test(NAME examples.roft_vio.refine_anchor
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine anchor --rejector kdtree --frames 120 --out ${_vout}_anchor)
   set_tests_properties(examples.roft_vio.refine_anchor PROPERTIES PASS_REGULAR_EXPRESSION
@@ -296,9 +298,9 @@ if(TARGET roft_vio)
   set_tests_properties(examples.roft_vio.interrupted_TERM PROPERTIES PASS_REGULAR_EXPRESSION
     "rc=143.*interrupted by SIGTERM after [0-9]+ of 200 images.*\"interrupted\": \"SIGTERM\".*frames.csv has a row for each of the [0-9]+ images read.*ATE")
   # Faults in the stream (docs/robustness.md; tests/make_faults.py on the bundled excerpt), each through the
-  # whole odometry. Measured on the Zen 5 (clean: KLT 0.0051 m, RAFT 0.0054): a 2 s gap in the images (40
+  # whole odometry. Measured on the Zen 5 (clean: KLT 0.0051 m, RAFT 0.0049): a 2 s gap in the images (40
   # removed from 5 s on) KLT 0.0144 m (its tracks across the gap, which the IMU contradicts, restarted: a
-  # vision gap event; kept, as before, 0.2251); a 2 s blackout (black frames, held) RAFT 0.0157 (kept 0.0793);
+  # vision gap event; kept, as before, 0.2251); a 2 s blackout (black frames, held) RAFT 0.0110 (tracks kept);
   # an unreadable image 0.0049; a duplicated image row 0.0051; image rows out of order, sorted 0.0051; a 0.5 s
   # IMU gap 0.0059; 10 NaN IMU samples skipped 0.0050; the IMU clipped to +-7 m/s^2, +-0.2 rad/s for 1 s
   # (271 values) 0.0307; IMU rows out of order, sorted 0.0051; a duplicated IMU row 0.0051.
@@ -314,8 +316,11 @@ if(TARGET roft_vio)
   set(_ok ", 0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-2][0-9][0-9] m.*rc=0")
   roft_fault_test(image_gap "image-gap 100 40" "--tracker klt"
     "vision gap: 2\\.10 s after the previous frame: the IMU contradicts the tracks across the gap.*, 0 reset\\(s\\), 0 dropped frame\\(s\\), 1 vision gap\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-4][0-9][0-9] m.*rc=0")
+  # RAFT's tracks across the 2 s blackout: with the translated anchors (before 2026-12-24) the IMU contradicted
+  # them (a vision gap event, restarted: 0.0157); with the affine anchors they agree with it and are kept
+  # (0.0110, Zen 5). Either outcome is the check working; what must hold is no reset and a bounded ATE.
   roft_fault_test(blackout_2s "blackout 100 40" "--tracker raft"
-    "vision gap: 2\\.10 s after the previous frame.*40 held, 0 unreadable.*, 0 reset\\(s\\), 0 dropped frame\\(s\\), 1 vision gap\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-4][0-9][0-9] m.*rc=0")
+    "40 held, 0 unreadable.*, 0 reset\\(s\\), 0 dropped frame\\(s\\), [01] vision gap\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-4][0-9][0-9] m.*rc=0")
   roft_fault_test(image_corrupt "image-corrupt 100" "--tracker klt"
     "1403636589763555584.png: cannot decode the image \\(corrupt or not an image file\\); frame skipped.*1 unreadable.*${_ok}")
   roft_fault_test(image_duplicate "image-duplicate 100" "--tracker klt"
@@ -383,6 +388,12 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --tracker klt --refine-window 7")
   roft_cli_error_test(examples.roft_vio.refine_max_flat_without_drop 2 "--refine-max-flat has no effect with --refine anchor \\(it is anchor-drop's\\)"
     "$<TARGET_FILE:roft_vio> --refine anchor --refine-max-flat 2")
+  roft_cli_error_test(examples.roft_vio.bad_refine_warp 2 "--refine-warp expects translation, similarity or affine, got 'rigid'"
+    "$<TARGET_FILE:roft_vio> --refine-warp rigid")
+  roft_cli_error_test(examples.roft_vio.bad_refine_warp_f 2 "--refine-warp-f expects an F statistic in \\[0, 1000\\], got '-1'"
+    "$<TARGET_FILE:roft_vio> --refine-warp-f -1")
+  roft_cli_error_test(examples.roft_vio.refine_warp_without_anchor 2 "--refine-warp has no effect with --refine drop \\(it is the anchor modes'\\)"
+    "$<TARGET_FILE:roft_vio> --refine drop --refine-warp affine")
   roft_cli_error_test(examples.roft_vio.bad_hold_contrast 2 "--hold-contrast expects a contrast in DN in \\[0, 255\\], got '-1'"
     "$<TARGET_FILE:roft_vio> --hold-contrast -1")
   roft_cli_error_test(examples.roft_vio.hold_contrast_with_replay 2 "--hold-contrast has no effect: --replay reads recorded tracks"

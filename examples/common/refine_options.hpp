@@ -28,7 +28,12 @@
   "                        lost, none is (the frame is at fault; default 0.5; 1: never vetoed)\n" \
   "  --refine-max-flat N   with anchor-drop: a track whose patch has been too flat to align for more than N\n" \
   "                        consecutive frames is lost, unless more than the --refine-max-drop fraction of\n" \
-  "                        the frame's points are flat (default 3; -1: kept; docs/frontend.md section 9)\n"
+  "                        the frame's points are flat (default 3; -1: kept; docs/frontend.md section 9)\n" \
+  "  --refine-warp W       anchor modes: how the anchor patch may deform: translation (the default before\n" \
+  "                        2026-12-24), similarity (turned and scaled) or affine (default; flow::PatchWarp;\n" \
+  "                        docs/frontend.md section 11)\n" \
+  "  --refine-warp-f F     with a warp: it is updated only where it fits the patch better than the held one\n" \
+  "                        with an F statistic above F (default 4, F's 99 %; 0: always)\n"
 
 namespace roft::examples {
 
@@ -42,8 +47,11 @@ struct RefineOptions {
   int half_window = flow::RefineParams{}.half_window;
   double max_drop_fraction = flow::AnchorParams{}.max_drop_fraction;
   int max_flat_frames = flow::AnchorParams{}.max_flat_frames;
+  flow::PatchWarp warp = flow::AnchorParams{}.warp;
+  double warp_min_f = flow::AnchorParams{}.warp_min_f;
   std::string first_given;        ///< the first --refine-* option given (not --refine itself); for check()
   std::string first_anchor_drop;  ///< the first given of those only anchor-drop reads; for check()
+  std::string first_anchored;     ///< --refine-warp, when given (anchor and anchor-drop read it); for check()
 
   /// The usage lines of the options below (ROFT_REFINE_USAGE, a literal for the programs' usage texts).
   static constexpr const char* usage = ROFT_REFINE_USAGE;
@@ -62,12 +70,19 @@ struct RefineOptions {
       half_window = cli.number<int>(opt, value(), 1, 20, "an integer half size in [1, 20]");
     else if (opt == "--refine-max-drop")
       max_drop_fraction = cli.number<double>(opt, value(), 0.0, 1.0, "a fraction in [0, 1]");
+    else if (opt == "--refine-warp")
+      warp = cli.choice<flow::PatchWarp>(opt, value(), {{"translation", flow::PatchWarp::translation},
+                                                        {"similarity", flow::PatchWarp::similarity},
+                                                        {"affine", flow::PatchWarp::affine}});
+    else if (opt == "--refine-warp-f")
+      warp_min_f = cli.number<double>(opt, value(), 0.0, 1000.0, "an F statistic in [0, 1000]");
     else if (opt == "--refine-max-flat")
       max_flat_frames = cli.number<int>(opt, value(), -1, 1000, "a number of frames in [-1, 1000] (-1: flat tracks kept)");
     else
       return false;
     if (opt != "--refine" && first_given.empty()) first_given = opt;
     if ((opt == "--refine-max-drop" || opt == "--refine-max-flat") && first_anchor_drop.empty()) first_anchor_drop = opt;
+    if ((opt == "--refine-warp" || opt == "--refine-warp-f") && first_anchored.empty()) first_anchored = opt;
     return true;
   }
 
@@ -80,6 +95,8 @@ struct RefineOptions {
     if (!refines()) cli.usage_error(first_given + " has no effect with --refine off");
     if (!first_anchor_drop.empty() && mode != "anchor-drop")
       cli.usage_error(first_anchor_drop + " has no effect with --refine " + mode + " (it is anchor-drop's)");
+    if (!first_anchored.empty() && !anchored())
+      cli.usage_error(first_anchored + " has no effect with --refine " + mode + " (it is the anchor modes')");
   }
 
   bool refines() const { return mode != "off"; }
@@ -97,6 +114,8 @@ struct RefineOptions {
     flow::AnchorParams ap;
     ap.max_drop_fraction = max_drop_fraction;
     ap.max_flat_frames = max_flat_frames;
+    ap.warp = warp;
+    ap.warp_min_f = warp_min_f;
     return ap;
   }
 
@@ -115,6 +134,15 @@ struct RefineOptions {
     if (mode == "anchor-drop" && max_flat_frames != flow::AnchorParams{}.max_flat_frames) {
       if (max_flat_frames < 0) l += ", flat tracks kept";
       else std::snprintf(b, sizeof b, ", flat tracks lost after %d frames", max_flat_frames), l += b;
+    }
+    if (anchored() && warp != flow::AnchorParams{}.warp)
+      l += warp == flow::PatchWarp::similarity ? ", similarity-warped anchors"
+           : warp == flow::PatchWarp::affine   ? ", affine-warped anchors"
+                                               : ", translation-only anchors";
+    if (anchored() && warp != flow::PatchWarp::translation && warp_min_f != flow::AnchorParams{}.warp_min_f) {
+      char f[48];
+      std::snprintf(f, sizeof f, " (F above %g)", warp_min_f);
+      l += f;
     }
     return l;
   }

@@ -12,6 +12,11 @@
 //   d  = align_template(T_anchor, next, q, d1)                (accepted within anchor.max_correction_px
 //                                                              of d1 and with NCC >= anchor.min_ncc)
 //
+// with the anchor patch warped (anchor.warp, PatchWarp::affine by default since 2026-12-24): its samples
+// x compared at q + d + A x, the 2x2 warp A carried with the track from frame to frame and updated where
+// an F test (anchor.warp_min_f) says the updated warp fits the patch better than the held one, so that a
+// patch the view has turned, scaled or sheared is still aligned at its centre (docs/frontend.md section 11).
+//
 // With refine.drop_untrusted, a point is lost (ok = 0) only when neither the step nor the anchor
 // accepts it (the step's outcome untrusted: diverged, moved too far, low correlation; and the anchor
 // fails or the track has none); a flat or border point keeps its estimate as in RefinedFlow. When
@@ -61,11 +66,27 @@ struct AnchorParams {
   /// tracked points are flat, for any number of frames; negative: flat tracks are kept (as before
   /// 2026-12-21).
   int max_flat_frames = 3;
+  /// How the anchor patch may deform (PatchWarp): translation (the patch as it was first seen, only
+  /// moved; the default before 2026-12-24), similarity (turned and scaled) or affine (the default); the
+  /// warp is carried from frame to frame with the track and reset to the identity when it is anchored
+  /// again (docs/frontend.md section 11).
+  PatchWarp warp = PatchWarp::affine;
+  /// The warp's singular values must stay in [1 / max_warp_scale, max_warp_scale] (else the track is
+  /// anchored again on its current patch).
+  double max_warp_scale = 2.0;
+  /// With a warp: the warp is updated only where it explains the patch better than the warp held from
+  /// the last frame by more than noise would: the F statistic
+  ///   F = ((SSR_held - SSR_warped) / k) / (SSR_warped / (n - 4 - k))
+  /// (SSR: the alignments' residual sums of squares, k = 2 or 4 warp parameters, n the patch's pixels)
+  /// above this; else the held warp's alignment (displacement, gain and offset only) is used. 4 is about
+  /// F's 99 % quantile at 11x11 patches (4.8 for k = 2, 3.5 for k = 4); 0: the warp always.
+  double warp_min_f = 4.0;
 };
 
 /// Per frame: how many tracked points the anchor corrected, how many were re-anchored, how many new.
 struct AnchorStats {
   int anchored = 0, reanchored = 0, started = 0;
+  int warped = 0;                 ///< of the anchored, those whose warp was updated (AnchorParams::warp_min_f)
   int dropped = 0;                ///< lost: neither the step nor the anchor accepted them (drop_untrusted)
   int drop_vetoed = 0;            ///< would have been lost, but were more than max_drop_fraction of the frame
   int flat_dropped = 0;           ///< lost: flat for more than max_flat_frames frames (drop_untrusted)
@@ -81,6 +102,8 @@ class AnchoredFlow {
     require(anchor.max_correction_px > 0, "AnchoredFlow: the anchor's max correction must be > 0");
     require(anchor.max_drop_fraction >= 0 && anchor.max_drop_fraction <= 1,
             "AnchoredFlow: max_drop_fraction must be in [0, 1]");
+    require(anchor.max_warp_scale >= 1, "AnchoredFlow: max_warp_scale must be >= 1");
+    require(anchor.warp_min_f >= 0, "AnchoredFlow: warp_min_f must be >= 0");
   }
 
   void reset(const cv::Mat& first) {
@@ -114,11 +137,13 @@ class AnchoredFlow {
       const bool had_anchor = known && it->second.T.size() > 0;
       bool aligned = false;
       if (had_anchor) {
-        const RefineResult r = align_template(it->second.T, cur, q, d, ap);
+        Eigen::Matrix2d A = it->second.A;
+        const RefineResult r = align_anchor(it->second.T, cur, q, d, A, ap);
         if (r.outcome == RefineOutcome::refined) {
           corrected += (r.d - d).norm();
           d = r.d;
           t.T = std::move(it->second.T);
+          t.A = A;
           aligned = true;
           ++stats_.anchored;
         }
@@ -176,6 +201,31 @@ class AnchoredFlow {
     p.drop_untrusted = false;  // AnchoredFlow decides, after the anchor had its say
     return p;
   }
+  /// The anchor's alignment: translation alone (align_template), or with the warp (A carried in and
+  /// out) where it explains the patch significantly better than the held warp (warp_min_f).
+  RefineResult align_anchor(const Eigen::VectorXd& T, const RefineImage& cur, const Eigen::Vector2d& q,
+                            const Eigen::Vector2d& d, Eigen::Matrix2d& A, const RefineParams& ap) {
+    if (anchor_.warp == PatchWarp::translation) return align_template(T, cur, q, d, ap);
+    Eigen::Matrix2d A_w = A, A_h = A;
+    const RefineResult rw = align_template_warped(T, cur, q, d, A_w, anchor_.warp, ap, anchor_.max_warp_scale);
+    if (anchor_.warp_min_f <= 0) {
+      if (rw.outcome == RefineOutcome::refined) A = A_w, ++stats_.warped;
+      return rw;
+    }
+    const RefineResult rh = internal::align_warped<0>(T, cur, q, d, A_h, ap, anchor_.max_warp_scale);
+    if (rw.outcome == RefineOutcome::refined) {
+      const int k = anchor_.warp == PatchWarp::affine ? 4 : 2;
+      const double dof = static_cast<double>(T.size()) - 4 - k;
+      const bool better = rh.outcome != RefineOutcome::refined ||
+                          (rh.residual_ss - rw.residual_ss) / k > anchor_.warp_min_f * rw.residual_ss / dof;
+      if (better) {
+        A = A_w;
+        ++stats_.warped;
+        return rw;
+      }
+    }
+    return rh;
+  }
   /// A pixel position's identity: its two floats' bits.
   static std::uint64_t key(const Eigen::Vector2f& p) {
     return (static_cast<std::uint64_t>(std::bit_cast<std::uint32_t>(p.x())) << 32) | std::bit_cast<std::uint32_t>(p.y());
@@ -185,9 +235,10 @@ class AnchoredFlow {
   RefineParams refine_;
   AnchorParams anchor_;
   /// A track's state between frames: its anchor patch (empty: none, the patch was flat or left the
-  /// image) and for how many consecutive frames its patch has been flat.
+  /// image), its warp, and for how many consecutive frames its patch has been flat.
   struct Track {
     Eigen::VectorXd T;
+    Eigen::Matrix2d A = Eigen::Matrix2d::Identity();  ///< the anchor patch's warp in the last frame (PatchWarp)
     int flat_frames = 0;
   };
   std::unordered_map<std::uint64_t, Track> tracks_;

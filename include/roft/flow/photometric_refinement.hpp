@@ -28,9 +28,11 @@
 
 #include <Eigen/Core>
 #include <Eigen/Cholesky>
+#include <Eigen/SVD>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -162,6 +164,8 @@ inline float bilinear(const cv::Mat& m, double x, double y) {
 struct RefineResult {
   Eigen::Vector2d d = Eigen::Vector2d::Zero();
   double gain = 1, offset = 0, ncc = 0;
+  /// Σ_x [next(...) − α T(x) − β]² at the result (DN²), once the patch could be sampled there.
+  double residual_ss = 0;
   int iterations = 0;
   RefineOutcome outcome = RefineOutcome::diverged;
 };
@@ -278,6 +282,7 @@ inline RefineResult align_template(const Eigen::VectorXd& T, const RefineImage& 
     const double f_t = std::max(1 - s2 / tz.square().mean(), 0.5), f_i = std::max(1 - s2 / iz.square().mean(), 0.5);
     res.ncc /= std::sqrt(f_t * f_i);
   }
+  res.residual_ss = (I.array() - alpha * T.array() - beta).square().sum();
   res.gain = alpha;
   res.offset = beta;
   if (res.ncc < params.min_ncc) {
@@ -289,6 +294,27 @@ inline RefineResult align_template(const Eigen::VectorXd& T, const RefineImage& 
   return res;
 }
 
+/// How a track's anchor patch may deform in later frames (AnchoredFlow): the template's sample x (px,
+/// relative to the patch centre) is compared with next(p + d + A x), A a 2x2 linear warp.
+///   translation: A = I (align_template);
+///   similarity:  A = [a -b; b a], a rotation about the optical axis and a scale change (a camera that
+///                rolls or moves along its axis: the patch turns and grows);
+///   affine:      A any 2x2 (also the shear a slanted surface gets; Shi and Tomasi's monitoring model,
+///                "Good features to track", CVPR 1994).
+enum class PatchWarp : std::uint8_t { translation, similarity, affine };
+
+/// align_template with the template warped by A (PatchWarp; A_io the starting warp, replaced by the
+/// aligned one on `refined`):
+///   min_{d, A, α, β}  Σ_x [ next(p + d + A x) − α T(x) − β ]²
+/// by Gauss-Newton on (d, the warp's parameters, α, β), converged when no sample of the patch moves by
+/// more than the tolerance in a step (epsilon_px, or the noise-limited one of RefineParams::noise_dn,
+/// from the displacement's block of H^-1). Gates: align_template's, and the warp's singular values in
+/// [1 / max_warp_scale, max_warp_scale] (`diverged` otherwise: the view has changed too much for the
+/// patch). translation: align_template itself (A_io untouched).
+inline RefineResult align_template_warped(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
+                                          const Eigen::Vector2d& d0, Eigen::Matrix2d& A_io, PatchWarp warp,
+                                          const RefineParams& params = {}, double max_warp_scale = 2.0);
+
 /// Refines the displacement d0 of point p (pixels of `prev`) into `next` (see the header comment):
 /// the template around p in `prev`, aligned in `next`. On any outcome but `refined`, result.d is d0.
 inline RefineResult refine_point(const RefineImage& prev, const RefineImage& next, const Eigen::Vector2d& p,
@@ -299,6 +325,166 @@ inline RefineResult refine_point(const RefineImage& prev, const RefineImage& nex
     res.d = d0;
     res.outcome = o;
     return res;
+  }
+  return align_template(T, next, p, d0, params);
+}
+
+namespace internal {
+/// align_template_warped for a warp of NW parameters (2: similarity, 4: affine; 0: A_io held, only
+/// the displacement, gain and offset estimated).
+template <int NW>
+RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
+                          const Eigen::Vector2d& d0, Eigen::Matrix2d& A_io, const RefineParams& params,
+                          double max_warp_scale) {
+  constexpr int N = 2 + NW + 2;  // displacement, warp, gain, offset
+  using MatN = Eigen::Matrix<double, N, N>;
+  using VecN = Eigen::Matrix<double, N, 1>;
+  RefineResult res;
+  res.d = d0;
+  const int h = params.half_window, n = (2 * h + 1) * (2 * h + 1);
+  if (T.size() != n)
+    throw Error("align_template_warped: the template has " + std::to_string(T.size()) + " samples, expected " +
+                std::to_string(n) + " (half_window " + std::to_string(h) + ")");
+  Eigen::Vector2d d = d0;
+  Eigen::Matrix2d A = A_io;
+  if constexpr (NW == 2) A = (Eigen::Matrix2d() << 0.5 * (A(0, 0) + A(1, 1)), -0.5 * (A(1, 0) - A(0, 1)),
+                              0.5 * (A(1, 0) - A(0, 1)), 0.5 * (A(0, 0) + A(1, 1))).finished();
+  // The patch's four corners decide whether it is inside (a linear warp maps the square's hull to the
+  // hull of the corners' images).
+  auto inside = [&](const Eigen::Vector2d& c, const Eigen::Matrix2d& W) {
+    for (const double sx : {-1.0, 1.0})
+      for (const double sy : {-1.0, 1.0}) {
+        const Eigen::Vector2d q = c + W * Eigen::Vector2d(sx * h, sy * h);
+        if (!next.inside(q.x(), q.y())) return false;
+      }
+    return true;
+  };
+  Eigen::VectorXd I(n);
+  auto sample_next = [&] {
+    const Eigen::Vector2d c = p + d;
+    if (!inside(c, A)) return false;
+    for (int j = -h, k = 0; j <= h; ++j)
+      for (int i = -h; i <= h; ++i, ++k) {
+        const Eigen::Vector2d q = c + A * Eigen::Vector2d(i, j);
+        I[k] = internal::bilinear(next.intensity, q.x(), q.y());
+      }
+    return true;
+  };
+  if (!sample_next()) {
+    res.outcome = RefineOutcome::outside;
+    return res;
+  }
+  double alpha = 1, beta = 0;
+  {
+    const double mt = T.mean(), mi = I.mean();
+    const double st = std::sqrt((T.array() - mt).square().mean()), si = std::sqrt((I.array() - mi).square().mean());
+    alpha = st > 1e-6 ? si / st : 1.0;
+    beta = mi - alpha * mt;
+  }
+  bool converged = false;
+  for (int it = 0; it < params.max_iterations; ++it) {
+    res.iterations = it + 1;
+    const Eigen::Vector2d c = p + d;
+    if (!inside(c, A)) {
+      res.outcome = RefineOutcome::outside;
+      res.d = d0;
+      return res;
+    }
+    MatN H = MatN::Zero();
+    VecN b = VecN::Zero();
+    VecN J;
+    for (int j = -h, k = 0; j <= h; ++j)
+      for (int i = -h; i <= h; ++i, ++k) {
+        const Eigen::Vector2d q = c + A * Eigen::Vector2d(i, j);
+        const double r = internal::bilinear(next.intensity, q.x(), q.y()) - alpha * T[k] - beta;
+        const double gx = internal::bilinear(next.grad_x, q.x(), q.y()), gy = internal::bilinear(next.grad_y, q.x(), q.y());
+        J[0] = gx;
+        J[1] = gy;
+        if constexpr (NW == 0) {  // the warp held
+        } else if constexpr (NW == 2) {  // A = [a -b; b a]: d/da (A x) = x, d/db (A x) = (-y, x)
+          J[2] = gx * i + gy * j;
+          J[3] = -gx * j + gy * i;
+        } else {  // A = [a00 a01; a10 a11]
+          J[2] = gx * i;
+          J[3] = gx * j;
+          J[4] = gy * i;
+          J[5] = gy * j;
+        }
+        J[N - 2] = -T[k];
+        J[N - 1] = -1.0;
+        H.noalias() += J * J.transpose();
+        b.noalias() += J * r;
+      }
+    const Eigen::LDLT<MatN> ldlt(H);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * H.trace())) break;
+    const VecN delta = -ldlt.solve(b);
+    if (!delta.allFinite()) break;
+    Eigen::Matrix2d dA = Eigen::Matrix2d::Zero();
+    if constexpr (NW == 2) dA << delta[2], -delta[3], delta[3], delta[2];
+    else if constexpr (NW == 4) dA << delta[2], delta[3], delta[4], delta[5];
+    d += delta.template head<2>();
+    A += dA;
+    alpha += delta[N - 2];
+    beta += delta[N - 1];
+    // The largest move of a patch sample in this step (the corners move most under a linear warp).
+    double step = 0;
+    for (const double sx : {-1.0, 1.0})
+      for (const double sy : {-1.0, 1.0})
+        step = std::max(step, (delta.template head<2>() + dA * Eigen::Vector2d(sx * h, sy * h)).norm());
+    auto noise_limited = [&] {
+      const double hinv_xx = ldlt.solve(VecN::Unit(0))[0], hinv_yy = ldlt.solve(VecN::Unit(1))[1];
+      return params.converge_noise_fraction * params.noise_dn * std::sqrt(std::max(hinv_xx + hinv_yy, 0.0));
+    };
+    if (step < params.epsilon_px || (params.noise_dn > 0 && step < noise_limited())) {
+      converged = true;
+      break;
+    }
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix2d> svd(A);
+  const Eigen::Vector2d sv = svd.singularValues();
+  if (!converged || !(alpha >= params.min_gain && alpha <= params.max_gain) || !(sv[0] <= max_warp_scale) ||
+      !(sv[1] >= 1 / max_warp_scale) || !(A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0) > 0)) {
+    res.outcome = RefineOutcome::diverged;
+    return res;
+  }
+  if ((d - d0).norm() > params.max_correction_px) {
+    res.outcome = RefineOutcome::moved_too_far;
+    return res;
+  }
+  if (!sample_next()) {
+    res.outcome = RefineOutcome::outside;
+    return res;
+  }
+  const Eigen::ArrayXd tz = T.array() - T.mean(), iz = I.array() - I.mean();
+  const double den = std::sqrt((tz.square().sum()) * (iz.square().sum()));
+  res.ncc = den > 0 ? (tz * iz).sum() / den : 0.0;
+  if (params.noise_dn > 0 && den > 0) {
+    const double s2 = params.noise_dn * params.noise_dn;
+    const double f_t = std::max(1 - s2 / tz.square().mean(), 0.5), f_i = std::max(1 - s2 / iz.square().mean(), 0.5);
+    res.ncc /= std::sqrt(f_t * f_i);
+  }
+  res.residual_ss = (I.array() - alpha * T.array() - beta).square().sum();
+  res.gain = alpha;
+  res.offset = beta;
+  if (res.ncc < params.min_ncc) {
+    res.outcome = RefineOutcome::low_correlation;
+    return res;
+  }
+  res.d = d;
+  res.outcome = RefineOutcome::refined;
+  A_io = A;
+  return res;
+}
+}  // namespace internal
+
+inline RefineResult align_template_warped(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
+                                          const Eigen::Vector2d& d0, Eigen::Matrix2d& A_io, PatchWarp warp,
+                                          const RefineParams& params, double max_warp_scale) {
+  require(max_warp_scale >= 1, "align_template_warped: max_warp_scale must be >= 1");
+  switch (warp) {
+    case PatchWarp::similarity: return internal::align_warped<2>(T, next, p, d0, A_io, params, max_warp_scale);
+    case PatchWarp::affine: return internal::align_warped<4>(T, next, p, d0, A_io, params, max_warp_scale);
+    case PatchWarp::translation: break;
   }
   return align_template(T, next, p, d0, params);
 }
