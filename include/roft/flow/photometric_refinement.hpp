@@ -190,152 +190,13 @@ inline RefineOutcome sample_template(const RefineImage& img, const Eigen::Vector
   return lambda_min / n < params.min_eigenvalue ? RefineOutcome::flat : RefineOutcome::refined;
 }
 
-/// Aligns the template T (from sample_template, any image) in `next` around p + d, starting at d0:
-///   min_{d, α, β}  Σ_x [ next(p + d + x) − α T(x) − β ]²
-/// with refine_point's gates (convergence, gain, max_correction_px from d0, min_ncc). On any outcome
-/// but `refined`, result.d is d0.
-inline RefineResult align_template(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
-                                   const Eigen::Vector2d& d0, const RefineParams& params = {}) {
-  RefineResult res;
-  res.d = d0;
-  const int h = params.half_window, n = (2 * h + 1) * (2 * h + 1);
-  if (T.size() != n)
-    throw Error("align_template: the template has " + std::to_string(T.size()) + " samples, expected " +
-                std::to_string(n) + " (half_window " + std::to_string(h) + ")");
-  Eigen::Vector2d d = d0;
-  double alpha = 1, beta = 0;
-  Eigen::VectorXd I(n);
-  auto sample_next = [&](const Eigen::Vector2d& dd) {
-    const double x0 = p.x() + dd.x(), y0 = p.y() + dd.y();
-    if (!next.inside(x0 - h, y0 - h) || !next.inside(x0 + h, y0 + h)) return false;
-    for (int j = -h, k = 0; j <= h; ++j)
-      for (int i = -h; i <= h; ++i, ++k) I[k] = internal::bilinear(next.intensity, x0 + i, y0 + j);
-    return true;
-  };
-  if (!sample_next(d)) {
-    res.outcome = RefineOutcome::outside;
-    return res;
-  }
-  // Gain and offset start from the patches' moments at Base's estimate.
-  {
-    const double mt = T.mean(), mi = I.mean();
-    const double st = std::sqrt((T.array() - mt).square().mean()), si = std::sqrt((I.array() - mi).square().mean());
-    alpha = st > 1e-6 ? si / st : 1.0;
-    beta = mi - alpha * mt;
-  }
-  bool converged = false;
-  for (int it = 0; it < params.max_iterations; ++it) {
-    res.iterations = it + 1;
-    const double x0 = p.x() + d.x(), y0 = p.y() + d.y();
-    if (!next.inside(x0 - h, y0 - h) || !next.inside(x0 + h, y0 + h)) {
-      res.outcome = RefineOutcome::outside;
-      res.d = d0;
-      return res;
-    }
-    Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
-    Eigen::Vector4d b = Eigen::Vector4d::Zero();
-    for (int j = -h, k = 0; j <= h; ++j)
-      for (int i = -h; i <= h; ++i, ++k) {
-        const double xs = x0 + i, ys = y0 + j;
-        const double r = internal::bilinear(next.intensity, xs, ys) - alpha * T[k] - beta;
-        const Eigen::Vector4d J(internal::bilinear(next.grad_x, xs, ys), internal::bilinear(next.grad_y, xs, ys), -T[k],
-                                -1.0);
-        H.noalias() += J * J.transpose();
-        b.noalias() += J * r;
-      }
-    const Eigen::LDLT<Eigen::Matrix4d> ldlt(H);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * H.trace())) break;
-    const Eigen::Vector4d delta = -ldlt.solve(b);
-    if (!delta.allFinite()) break;
-    d += delta.head<2>();
-    alpha += delta[2];
-    beta += delta[3];
-    // Converged below epsilon_px, or (noise_dn > 0) below the fraction of the displacement's noise-limited
-    // std, from the (d, d) block of H^-1 (its two diagonal entries, solved only when epsilon is not met).
-    const double step = delta.head<2>().norm();
-    auto noise_limited = [&] {
-      const double hinv_xx = ldlt.solve(Eigen::Vector4d::Unit(0))[0], hinv_yy = ldlt.solve(Eigen::Vector4d::Unit(1))[1];
-      return params.converge_noise_fraction * params.noise_dn * std::sqrt(std::max(hinv_xx + hinv_yy, 0.0));
-    };
-    if (step < params.epsilon_px || (params.noise_dn > 0 && step < noise_limited())) {
-      converged = true;
-      break;
-    }
-  }
-  if (!converged || !(alpha >= params.min_gain && alpha <= params.max_gain)) {
-    res.outcome = RefineOutcome::diverged;
-    return res;
-  }
-  if ((d - d0).norm() > params.max_correction_px) {
-    res.outcome = RefineOutcome::moved_too_far;
-    return res;
-  }
-  if (!sample_next(d)) {
-    res.outcome = RefineOutcome::outside;
-    return res;
-  }
-  const Eigen::ArrayXd tz = T.array() - T.mean(), iz = I.array() - I.mean();
-  const double den = std::sqrt((tz.square().sum()) * (iz.square().sum()));
-  res.ncc = den > 0 ? (tz * iz).sum() / den : 0.0;
-  if (params.noise_dn > 0 && den > 0) {  // the NCC of the noise-free patches (RefineParams::noise_dn)
-    const double s2 = params.noise_dn * params.noise_dn;
-    const double f_t = std::max(1 - s2 / tz.square().mean(), 0.5), f_i = std::max(1 - s2 / iz.square().mean(), 0.5);
-    res.ncc /= std::sqrt(f_t * f_i);
-  }
-  res.residual_ss = (I.array() - alpha * T.array() - beta).square().sum();
-  res.gain = alpha;
-  res.offset = beta;
-  if (res.ncc < params.min_ncc) {
-    res.outcome = RefineOutcome::low_correlation;
-    return res;
-  }
-  res.d = d;
-  res.outcome = RefineOutcome::refined;
-  return res;
-}
-
-/// How a track's anchor patch may deform in later frames (AnchoredFlow): the template's sample x (px,
-/// relative to the patch centre) is compared with next(p + d + A x), A a 2x2 linear warp.
-///   translation: A = I (align_template);
-///   similarity:  A = [a -b; b a], a rotation about the optical axis and a scale change (a camera that
-///                rolls or moves along its axis: the patch turns and grows);
-///   affine:      A any 2x2 (also the shear a slanted surface gets; Shi and Tomasi's monitoring model,
-///                "Good features to track", CVPR 1994).
-enum class PatchWarp : std::uint8_t { translation, similarity, affine };
-
-/// align_template with the template warped by A (PatchWarp; A_io the starting warp, replaced by the
-/// aligned one on `refined`):
-///   min_{d, A, α, β}  Σ_x [ next(p + d + A x) − α T(x) − β ]²
-/// by Gauss-Newton on (d, the warp's parameters, α, β), converged when no sample of the patch moves by
-/// more than the tolerance in a step (epsilon_px, or the noise-limited one of RefineParams::noise_dn,
-/// from the displacement's block of H^-1). Gates: align_template's, and the warp's singular values in
-/// [1 / max_warp_scale, max_warp_scale] (`diverged` otherwise: the view has changed too much for the
-/// patch). translation: align_template itself (A_io untouched).
-inline RefineResult align_template_warped(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
-                                          const Eigen::Vector2d& d0, Eigen::Matrix2d& A_io, PatchWarp warp,
-                                          const RefineParams& params = {}, double max_warp_scale = 2.0);
-
-/// Refines the displacement d0 of point p (pixels of `prev`) into `next` (see the header comment):
-/// the template around p in `prev`, aligned in `next`. On any outcome but `refined`, result.d is d0.
-inline RefineResult refine_point(const RefineImage& prev, const RefineImage& next, const Eigen::Vector2d& p,
-                                 const Eigen::Vector2d& d0, const RefineParams& params = {}) {
-  Eigen::VectorXd T;
-  if (const RefineOutcome o = sample_template(prev, p, params, T); o != RefineOutcome::refined) {
-    RefineResult res;
-    res.d = d0;
-    res.outcome = o;
-    return res;
-  }
-  return align_template(T, next, p, d0, params);
-}
-
 namespace internal {
 /// align_template_warped for a warp of NW parameters (2: similarity, 4: affine; 0: A_io held, only
 /// the displacement, gain and offset estimated).
 template <int NW>
 RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
                           const Eigen::Vector2d& d0, Eigen::Matrix2d& A_io, const RefineParams& params,
-                          double max_warp_scale) {
+                          double max_warp_scale, const char* who = "align_template_warped") {
   constexpr int N = 2 + NW + 2;  // displacement, warp, gain, offset
   using MatN = Eigen::Matrix<double, N, N>;
   using VecN = Eigen::Matrix<double, N, 1>;
@@ -343,7 +204,7 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
   res.d = d0;
   const int h = params.half_window, n = (2 * h + 1) * (2 * h + 1);
   if (T.size() != n)
-    throw Error("align_template_warped: the template has " + std::to_string(T.size()) + " samples, expected " +
+    throw Error(std::string(who) + ": the template has " + std::to_string(T.size()) + " samples, expected " +
                 std::to_string(n) + " (half_window " + std::to_string(h) + ")");
   Eigen::Vector2d d = d0;
   Eigen::Matrix2d A = A_io;
@@ -440,10 +301,12 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
       break;
     }
   }
-  const Eigen::JacobiSVD<Eigen::Matrix2d> svd(A);
-  const Eigen::Vector2d sv = svd.singularValues();
-  if (!converged || !(alpha >= params.min_gain && alpha <= params.max_gain) || !(sv[0] <= max_warp_scale) ||
-      !(sv[1] >= 1 / max_warp_scale) || !(A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0) > 0)) {
+  bool warp_ok = true;  // a held warp (NW = 0) was checked when it was estimated
+  if constexpr (NW > 0) {
+    const Eigen::Vector2d sv = Eigen::JacobiSVD<Eigen::Matrix2d>(A).singularValues();
+    warp_ok = sv[0] <= max_warp_scale && sv[1] >= 1 / max_warp_scale && A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0) > 0;
+  }
+  if (!converged || !(alpha >= params.min_gain && alpha <= params.max_gain) || !warp_ok) {
     res.outcome = RefineOutcome::diverged;
     return res;
   }
@@ -476,6 +339,53 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
   return res;
 }
 }  // namespace internal
+
+/// Aligns the template T (from sample_template, any image) in `next` around p + d, starting at d0:
+///   min_{d, α, β}  Σ_x [ next(p + d + x) − α T(x) − β ]²
+/// with refine_point's gates (convergence, gain, max_correction_px from d0, min_ncc). On any outcome
+/// but `refined`, result.d is d0.
+/// (internal::align_warped with the warp held at the identity.)
+inline RefineResult align_template(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
+                                   const Eigen::Vector2d& d0, const RefineParams& params = {}) {
+  Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
+  return internal::align_warped<0>(T, next, p, d0, A, params, 1.0, "align_template");
+}
+
+/// How a track's anchor patch may deform in later frames (AnchoredFlow): the template's sample x (px,
+/// relative to the patch centre) is compared with next(p + d + A x), A a 2x2 linear warp.
+///   translation: A = I (align_template);
+///   similarity:  A = [a -b; b a], a rotation about the optical axis and a scale change (a camera that
+///                rolls or moves along its axis: the patch turns and grows);
+///   affine:      A any 2x2 (also the shear a slanted surface gets; Shi and Tomasi's monitoring model,
+///                "Good features to track", CVPR 1994).
+enum class PatchWarp : std::uint8_t { translation, similarity, affine };
+
+/// align_template with the template warped by A (PatchWarp; A_io the starting warp, replaced by the
+/// aligned one on `refined`):
+///   min_{d, A, α, β}  Σ_x [ next(p + d + A x) − α T(x) − β ]²
+/// by Gauss-Newton on (d, the warp's parameters, α, β), converged when no sample of the patch moves by
+/// more than the tolerance in a step (epsilon_px, or the noise-limited one of RefineParams::noise_dn,
+/// from the displacement's block of H^-1). Gates: align_template's, and the warp's singular values in
+/// [1 / max_warp_scale, max_warp_scale] (`diverged` otherwise: the view has changed too much for the
+/// patch). translation: align_template itself (A_io untouched).
+inline RefineResult align_template_warped(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
+                                          const Eigen::Vector2d& d0, Eigen::Matrix2d& A_io, PatchWarp warp,
+                                          const RefineParams& params = {}, double max_warp_scale = 2.0);
+
+/// Refines the displacement d0 of point p (pixels of `prev`) into `next` (see the header comment):
+/// the template around p in `prev`, aligned in `next`. On any outcome but `refined`, result.d is d0.
+inline RefineResult refine_point(const RefineImage& prev, const RefineImage& next, const Eigen::Vector2d& p,
+                                 const Eigen::Vector2d& d0, const RefineParams& params = {}) {
+  Eigen::VectorXd T;
+  if (const RefineOutcome o = sample_template(prev, p, params, T); o != RefineOutcome::refined) {
+    RefineResult res;
+    res.d = d0;
+    res.outcome = o;
+    return res;
+  }
+  return align_template(T, next, p, d0, params);
+}
+
 
 inline RefineResult align_template_warped(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
                                           const Eigen::Vector2d& d0, Eigen::Matrix2d& A_io, PatchWarp warp,
