@@ -51,7 +51,7 @@ struct RefineOptions {
   double warp_min_f = flow::AnchorParams{}.warp_min_f;
   std::string first_given;        ///< the first --refine-* option given (not --refine itself); for check()
   std::string first_anchor_drop;  ///< the first given of those only anchor-drop reads; for check()
-  std::string first_anchored;     ///< --refine-warp, when given (anchor and anchor-drop read it); for check()
+  std::string first_anchored;     ///< the first of --refine-warp / --refine-warp-f given (the anchor modes read them); for check()
 
   /// The usage lines of the options below (ROFT_REFINE_USAGE, a literal for the programs' usage texts).
   static constexpr const char* usage = ROFT_REFINE_USAGE;

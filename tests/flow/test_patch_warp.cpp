@@ -33,28 +33,17 @@ double corners(double x, double y) {
          25 * std::sin(0.55 * x) * std::cos(0.6 * y);
 }
 
-/// The image in which the scene point u appears at M u + t (8-bit, rounded): I(y) = f(M^-1 (y - t)).
-cv::Mat render_warped(const Eigen::Matrix2d& M, const Eigen::Vector2d& t, int w = 200, int h = 160) {
+/// The image in which the scene point u appears at M u + t (8-bit, rounded): I(y) = f(M^-1 (y - t)),
+/// with white noise of std sigma (DN) drawn from *rng added before the rounding when rng is given.
+cv::Mat render_warped(const Eigen::Matrix2d& M, const Eigen::Vector2d& t, double sigma = 0, std::mt19937* rng = nullptr,
+                      int w = 200, int h = 160) {
   const Eigen::Matrix2d Mi = M.inverse();
+  std::normal_distribution<double> noise(0.0, sigma > 0 ? sigma : 1.0);  // drawn only with rng
   cv::Mat m(h, w, CV_8UC1);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const Eigen::Vector2d u = Mi * (Eigen::Vector2d(x, y) - t);
-      m.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(corners(u.x(), u.y()));
-    }
-  return m;
-}
-
-/// render_warped with seeded white noise of std sigma (DN) added before the rounding.
-cv::Mat render_noisy(const Eigen::Matrix2d& M, const Eigen::Vector2d& t, double sigma, std::mt19937& rng, int w = 200,
-                     int h = 160) {
-  const Eigen::Matrix2d Mi = M.inverse();
-  std::normal_distribution<double> noise(0.0, sigma);
-  cv::Mat m(h, w, CV_8UC1);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const Eigen::Vector2d u = Mi * (Eigen::Vector2d(x, y) - t);
-      m.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(corners(u.x(), u.y()) + noise(rng));
+      m.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(corners(u.x(), u.y()) + (rng ? noise(*rng) : 0.0));
     }
   return m;
 }
@@ -88,6 +77,45 @@ struct TruthFlow {
     }
   }
 };
+
+/// What a run of AnchoredFlow over a moving scene ends with: the worst position error of its points
+/// against the truth after the last frame, and its anchor statistics summed over the frames.
+struct SceneRun {
+  double worst_px = 0;
+  AnchorStats total;
+};
+
+/// AnchoredFlow (settings ap) with TruthFlow as its base over frames 0..frames of the scene seen
+/// through M_at(k), t_at(k) (render_warped, noise sigma DN from a generator seeded `seed`), tracking
+/// `start` as FeatureTracker does (next query = query + flow); every point must stay tracked.
+template <class MAt, class TAt>
+SceneRun track_scene(const AnchorParams& ap, MAt M_at, TAt t_at, int frames, const std::vector<Eigen::Vector2f>& start,
+                     double sigma = 0, unsigned seed = 0) {
+  AnchoredFlow<TruthFlow> flow(TruthFlow{}, {}, ap);
+  std::mt19937 rng(seed);
+  std::mt19937* noise = sigma > 0 ? &rng : nullptr;
+  flow.reset(render_warped(M_at(0), t_at(0), sigma, noise));
+  std::vector<Eigen::Vector2f> q = start, out(q.size());
+  std::vector<std::uint8_t> ok(q.size());
+  SceneRun run;
+  for (int k = 1; k <= frames; ++k) {
+    flow.base().M_prev = M_at(k - 1), flow.base().t_prev = t_at(k - 1);
+    flow.base().M_next = M_at(k), flow.base().t_next = t_at(k);
+    flow.track(render_warped(M_at(k), t_at(k), sigma, noise), q, out, ok);
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      REQUIRE(ok[i]);
+      q[i] = q[i] + out[i];
+    }
+    run.total.anchored += flow.anchor_stats().anchored;
+    run.total.reanchored += flow.anchor_stats().reanchored;
+    run.total.warped += flow.anchor_stats().warped;
+  }
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const Eigen::Vector2d truth = M_at(frames) * start[i].cast<double>() + t_at(frames);
+    run.worst_px = std::max(run.worst_px, (q[i].cast<double>() - truth).norm());
+  }
+  return run;
+}
 
 }  // namespace
 
@@ -189,30 +217,9 @@ TEST_SUITE("frontend") {
     auto run = [&](PatchWarp warp, AnchorStats& stats) {
       AnchorParams ap;
       ap.warp = warp;
-      AnchoredFlow<TruthFlow> flow(TruthFlow{}, {}, ap);
-      flow.reset(render_warped(M_at(0), t_at(0)));
-      std::vector<Eigen::Vector2f> q = start, out(q.size());
-      std::vector<std::uint8_t> ok(q.size());
-      const int frames = 20;
-      AnchorStats total;
-      for (int k = 1; k <= frames; ++k) {
-        flow.base().M_prev = M_at(k - 1), flow.base().t_prev = t_at(k - 1);
-        flow.base().M_next = M_at(k), flow.base().t_next = t_at(k);
-        flow.track(render_warped(M_at(k), t_at(k)), q, out, ok);
-        for (std::size_t i = 0; i < q.size(); ++i) {
-          REQUIRE(ok[i]);
-          q[i] = q[i] + out[i];
-        }
-        total.anchored += flow.anchor_stats().anchored;
-        total.reanchored += flow.anchor_stats().reanchored;
-      }
-      stats = total;
-      double worst = 0;
-      for (std::size_t i = 0; i < q.size(); ++i) {
-        const Eigen::Vector2d truth = M_at(frames) * start[i].cast<double>() + t_at(frames);
-        worst = std::max(worst, (q[i].cast<double>() - truth).norm());
-      }
-      return worst;
+      const SceneRun r = track_scene(ap, M_at, t_at, 20, start);
+      stats = r.total;
+      return r.worst_px;
     };
     AnchorStats st, ss, sa;
     const double e_t = run(PatchWarp::translation, st), e_s = run(PatchWarp::similarity, ss), e_a = run(PatchWarp::affine, sa);
@@ -234,34 +241,15 @@ TEST_SUITE("frontend") {
     // noise. Measured (worst of 5 points after 30 frames): translation 0.046 px, affine with the test
     // the same 0.046 (0 of 145 alignments warped), without it 0.060 (145 of 145).
     const std::vector<Eigen::Vector2f> start{{85, 70}, {115, 72}, {92, 92}, {108, 88}, {100, 80}};
+    auto M_at = [](int) { return Eigen::Matrix2d::Identity().eval(); };
+    auto t_at = [](int k) { return Eigen::Vector2d(0.31 * k, -0.17 * k); };
     auto run = [&](PatchWarp warp, double min_f, AnchorStats& stats) {
       AnchorParams ap;
       ap.warp = warp;
       ap.warp_min_f = min_f;
-      AnchoredFlow<TruthFlow> flow(TruthFlow{}, {}, ap);
-      std::mt19937 rng(5);
-      const Eigen::Matrix2d I2 = Eigen::Matrix2d::Identity();
-      auto t_at = [](int k) { return Eigen::Vector2d(0.31 * k, -0.17 * k); };
-      flow.reset(render_noisy(I2, t_at(0), 4.0, rng));
-      std::vector<Eigen::Vector2f> q = start, out(q.size());
-      std::vector<std::uint8_t> ok(q.size());
-      const int frames = 30;
-      AnchorStats total;
-      for (int k = 1; k <= frames; ++k) {
-        flow.base().t_prev = t_at(k - 1), flow.base().t_next = t_at(k);
-        flow.track(render_noisy(I2, t_at(k), 4.0, rng), q, out, ok);
-        for (std::size_t i = 0; i < q.size(); ++i) {
-          REQUIRE(ok[i]);
-          q[i] = q[i] + out[i];
-        }
-        total.anchored += flow.anchor_stats().anchored;
-        total.warped += flow.anchor_stats().warped;
-      }
-      stats = total;
-      double worst = 0;
-      for (std::size_t i = 0; i < q.size(); ++i)
-        worst = std::max(worst, (q[i].cast<double>() - (start[i].cast<double>() + t_at(frames))).norm());
-      return worst;
+      const SceneRun r = track_scene(ap, M_at, t_at, 30, start, 4.0, 5);
+      stats = r.total;
+      return r.worst_px;
     };
     AnchorStats st, sf, s0;
     const double e_t = run(PatchWarp::translation, 4.0, st), e_f = run(PatchWarp::affine, 4.0, sf),

@@ -235,7 +235,7 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
     res.outcome = RefineOutcome::outside;
     return res;
   }
-  double alpha = 1, beta = 0;
+  double alpha = 1, beta = 0;  // gain and offset start from the patches' moments at Base's estimate
   {
     const double mt = T.mean(), mi = I.mean();
     const double st = std::sqrt((T.array() - mt).square().mean()), si = std::sqrt((I.array() - mi).square().mean());
@@ -287,7 +287,10 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
     A += dA;
     alpha += delta[N - 2];
     beta += delta[N - 1];
-    // The largest move of a patch sample in this step (the corners move most under a linear warp).
+    // Converged when the largest move of a patch sample in this step (the corners move most under a
+    // linear warp) is below epsilon_px, or (noise_dn > 0) below the fraction of the displacement's
+    // noise-limited std, from the (d, d) block of H^-1 (its two diagonal entries, solved only when
+    // epsilon is not met).
     double step = 0;
     for (const double sx : {-1.0, 1.0})
       for (const double sy : {-1.0, 1.0})
@@ -321,7 +324,7 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
   const Eigen::ArrayXd tz = T.array() - T.mean(), iz = I.array() - I.mean();
   const double den = std::sqrt((tz.square().sum()) * (iz.square().sum()));
   res.ncc = den > 0 ? (tz * iz).sum() / den : 0.0;
-  if (params.noise_dn > 0 && den > 0) {
+  if (params.noise_dn > 0 && den > 0) {  // the NCC of the noise-free patches (RefineParams::noise_dn)
     const double s2 = params.noise_dn * params.noise_dn;
     const double f_t = std::max(1 - s2 / tz.square().mean(), 0.5), f_i = std::max(1 - s2 / iz.square().mean(), 0.5);
     res.ncc /= std::sqrt(f_t * f_i);
@@ -370,7 +373,16 @@ enum class PatchWarp : std::uint8_t { translation, similarity, affine };
 /// patch). translation: align_template itself (A_io untouched).
 inline RefineResult align_template_warped(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
                                           const Eigen::Vector2d& d0, Eigen::Matrix2d& A_io, PatchWarp warp,
-                                          const RefineParams& params = {}, double max_warp_scale = 2.0);
+                                          const RefineParams& params = {}, double max_warp_scale = 2.0) {
+  // (a throw, not require(): this runs per point and frame, and require builds its message every call)
+  if (!(max_warp_scale >= 1)) throw Error("align_template_warped: max_warp_scale must be >= 1");
+  switch (warp) {
+    case PatchWarp::similarity: return internal::align_warped<2>(T, next, p, d0, A_io, params, max_warp_scale);
+    case PatchWarp::affine: return internal::align_warped<4>(T, next, p, d0, A_io, params, max_warp_scale);
+    case PatchWarp::translation: break;
+  }
+  return align_template(T, next, p, d0, params);
+}
 
 /// Refines the displacement d0 of point p (pixels of `prev`) into `next` (see the header comment):
 /// the template around p in `prev`, aligned in `next`. On any outcome but `refined`, result.d is d0.
@@ -382,19 +394,6 @@ inline RefineResult refine_point(const RefineImage& prev, const RefineImage& nex
     res.d = d0;
     res.outcome = o;
     return res;
-  }
-  return align_template(T, next, p, d0, params);
-}
-
-
-inline RefineResult align_template_warped(const Eigen::VectorXd& T, const RefineImage& next, const Eigen::Vector2d& p,
-                                          const Eigen::Vector2d& d0, Eigen::Matrix2d& A_io, PatchWarp warp,
-                                          const RefineParams& params, double max_warp_scale) {
-  require(max_warp_scale >= 1, "align_template_warped: max_warp_scale must be >= 1");
-  switch (warp) {
-    case PatchWarp::similarity: return internal::align_warped<2>(T, next, p, d0, A_io, params, max_warp_scale);
-    case PatchWarp::affine: return internal::align_warped<4>(T, next, p, d0, A_io, params, max_warp_scale);
-    case PatchWarp::translation: break;
   }
   return align_template(T, next, p, d0, params);
 }
