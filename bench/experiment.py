@@ -2,7 +2,7 @@
 """The paper's experiment (Table 1, Fig. 3-9) on the generator's harsh-condition sequences.
 
     /usr/bin/python3 bench/experiment.py [--build build] [--data sim_data/exp] [--seeds 1,2,3]
-        [--duration 20] [--sequences MH_05_difficult,V1_03_difficult,V2_03_difficult]
+        [--duration 20|full] [--sequences MH_05_difficult,V1_03_difficult,V2_03_difficult]
         [--presets normal,textureless,lighting,dark,aggressive] [--trackers raft,raft-paper,klt]
         [--report docs/results.md] [--figures docs/results] [--report-only] [--no-figures]
         [--umavi dark,lighting,textureless] [--umavi-duration 20] [--umavi-seeds 1,2,3] [--jobs N]
@@ -68,13 +68,16 @@ TRACKERS = {
     # the default's affine anchors updated in every frame (no F test)
     "raft-affine-always": ["--tracker", "raft", "--refine-warp", "affine", "--refine-warp-f", "0"],
     "raft-similarity": ["--tracker", "raft", "--refine-warp", "similarity"],
+    # the default with the part of a patch inside the images used near the border, if at least half
+    # (flow::RefineParams::min_inside_fraction, docs/frontend.md section 12; the default refines whole patches only)
+    "raft-border": ["--tracker", "raft", "--refine-inside", "0.5"],
     "klt": ["--tracker", "klt"],
 }
 LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracked", "raft-flatkept": "RAFT (roft), flat tracks kept",
           "raft-abs": "RAFT (roft), absolute gates", "raft-paper": "RAFT (paper)",
           "raft-refined": "RAFT refined", "raft-smooth": "RAFT (roft), smoothed", "raft-21": "RAFT (roft), 21x21",
           "raft-translation": "RAFT (roft), translated anchors", "raft-affine-always": "RAFT (roft), affine anchors, no F test",
-          "raft-similarity": "RAFT (roft), similarity anchors",
+          "raft-similarity": "RAFT (roft), similarity anchors", "raft-border": "RAFT (roft), border patches",
           "klt": "KLT"}
 
 
@@ -92,8 +95,20 @@ def rendered_seconds(seq_dir):
     return float(d["end_s"]) - float(d["start_s"])
 
 
-def check_duration(seq_dir, wanted):
+def trajectory_seconds(seq):
+    """The span of tests/data/euroc/groundtruth/SEQ.csv (s): what `--duration full` renders."""
+    t = [int(line.split(",", 1)[0]) for line in open(ROOT / "tests" / "data" / "euroc" / "groundtruth" / f"{seq}.csv")
+         if line.strip() and not line.startswith("#")]
+    return 1e-9 * (t[-1] - t[0])
+
+
+def check_duration(seq_dir, wanted, seq=None):
     have = rendered_seconds(seq_dir)
+    if have is not None and wanted == "full":  # the whole trajectory, less at most a frame period at its end
+        if seq is not None and have < trajectory_seconds(seq) - 0.1:
+            raise SystemExit(f"{seq_dir}: rendered for {have:g} s, but --duration full asks for the whole "
+                             f"{trajectory_seconds(seq):g} s (use another --data/--runs folder)")
+        return
     if have is not None and abs(have - float(wanted)) > 1e-6:
         raise SystemExit(f"{seq_dir}: rendered for {have:g} s, but --duration / --umavi-duration asks for {wanted} s "
                          "(use another --data/--runs folder, or the same duration)")
@@ -102,13 +117,14 @@ def check_duration(seq_dir, wanted):
 def generate(args, seed, seq, preset):
     out = Path(args.data) / f"s{seed}" / f"{seq}_{preset}"
     if (out / "done").exists():
-        check_duration(out, args.duration)
+        check_duration(out, args.duration, seq)
         return out
     out.mkdir(parents=True, exist_ok=True)
     gt = ROOT / "tests" / "data" / "euroc" / "groundtruth" / f"{seq}.csv"
     t = time.time()
+    span = [] if args.duration == "full" else ["--duration", args.duration]
     rc = sh([Path(args.build) / "examples" / "roft_simulate", "--preset", preset, "--trajectory", gt, "--seed", seed,
-             "--duration", args.duration, "--depth", "on", "--out", out], out / "simulate.log")
+             *span, "--depth", "on", "--out", out], out / "simulate.log")
     if rc != 0:
         raise SystemExit(f"roft_simulate failed for {out} (see {out / 'simulate.log'})")
     (out / "done").write_text(f"{time.time() - t:.1f} s\n")
@@ -445,7 +461,9 @@ def report(args):
              "affine-warped where an F test says the warp fits it better, since 2026-12-24; a point "
              "neither accepts is lost; gates relative to each frame's estimated noise) and the KD-tree then "
              "fundamental-matrix RANSAC rejectors; **RAFT (roft), translated anchors** = the default before 2026-12-24 "
-             "(`--refine-warp translation`: the first patch only moved); "
+             "(`--refine-warp translation`: the first patch only moved); **RAFT (roft), border patches** = the "
+             "default with `--refine-inside 0.5` (near the border the part of a patch inside the image is aligned, "
+             "if at least half; the default aligns whole patches only); "
              "**RAFT (roft), absolute gates** = the default before 2026-12-21 "
              "(`--refine-noise off`: the alignments' NCC and convergence gates in absolute units); "
              "**RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
@@ -567,7 +585,7 @@ def main():
     ap.add_argument("--reanchor", default="depth", choices=["depth", "point"],
                     help="the estimator's re-anchoring rule (roft_vio --reanchor; default VINS-Mono's, depth)")
     ap.add_argument("--seeds", default="1,2,3")
-    ap.add_argument("--duration", default="20")
+    ap.add_argument("--duration", default="20", help="seconds of each trajectory rendered from its start, or full")
     ap.add_argument("--sequences", default="MH_05_difficult,V1_03_difficult,V2_03_difficult")
     ap.add_argument("--presets", default="normal,textureless,lighting,dark,aggressive")
     ap.add_argument("--trackers", default="raft,raft-paper,klt")

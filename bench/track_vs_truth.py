@@ -173,7 +173,8 @@ def evaluate(seq_dir, features_csv):
            "scored_until_out_of_view": outlived,
            "steps": len(step_err),
            "step_error_median_px": float(np.median(step_err)) if step_err else None,
-           "step_gain": d_dot_g / g_dot_g if g_dot_g > 0 else None,
+           # (none where the truth did not move: a still camera's g is round-off, and the ratio meaningless)
+           "step_gain": d_dot_g / g_dot_g if g_dot_g > 1e-6 * max(len(step_err), 1) else None,
            "step_bias_px": [float(v) for v in np.mean(step_signed, axis=0)] if step_signed else None}
     for a in ages:
         e = err_at[a]
@@ -206,8 +207,9 @@ def main(argv):
             print(f"{r['file']}: no track with two observations")
             continue
         print(f"{r['file']}: {r['tracks']} tracks ({r['skipped_on_depth_edges']} on depth edges skipped), "
-              f"{r['steps']} steps: step error median {r['step_error_median_px']:.3f} px, gain {r['step_gain']:.4f}, "
-              f"bias ({r['step_bias_px'][0]:+.4f}, {r['step_bias_px'][1]:+.4f}) px/frame")
+              f"{r['steps']} steps: step error median {r['step_error_median_px']:.3f} px, "
+              + (f"gain {r['step_gain']:.4f}, " if r['step_gain'] is not None else "gain none (the truth did not move), ")
+              + f"bias ({r['step_bias_px'][0]:+.4f}, {r['step_bias_px'][1]:+.4f}) px/frame")
         print("   error after n frames (median / p90 px, tracks): " + ", ".join(
             f"{a}: {r[f'error_after_{a}_median_px']:.2f}/{r[f'error_after_{a}_p90_px']:.2f} ({r[f'tracks_reaching_{a}']})"
             for a in [1, 2, 5, 10, 20] if r[f"tracks_reaching_{a}"]))

@@ -470,6 +470,7 @@ int main(int argc, char** argv) {
                           {"refine_smooth_px", raft_refined ? o.refine.smooth_px : 0.0},
                           {"refine_noise", raft_refined && o.refine.noise},
                           {"refine_half_window", raft_refined ? o.refine.half_window : 0},
+                          {"refine_min_inside_fraction", raft_refined ? o.refine.min_inside_fraction : 0.0},
                           {"refine_max_drop_fraction", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_drop_fraction : 0.0},
                           {"refine_max_flat_frames", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_flat_frames : -1},
                           {"refine_warp", raft_refined && o.refine.anchored() ? (o.refine.warp == flow::PatchWarp::affine ? "affine"

@@ -161,6 +161,21 @@ if(TARGET roft_track)
     "$<TARGET_FILE:roft_track> '${_v101}' --flow sift")
   roft_cli_error_test(examples.roft_track.bad_camera 1 "no camera folder 'cam7'"
     "$<TARGET_FILE:roft_track> '${_v101}' --camera cam7")
+  # A still camera's drift (issue 19 goal 4; bench/still_drift.py): the excerpt's 40 frames stand on the
+  # ground; the net motion of tracks of >= 30 frames, median, under 0.005 px per frame for KLT and the
+  # default RAFT tracker (measured 0.0021 and 0.0024; the paper's RAFT tracker 0.17, so the bound can fail).
+  execute_process(COMMAND ${ROFT_PYTHON} -c "import numpy" RESULT_VARIABLE _np_rc OUTPUT_QUIET ERROR_QUIET)
+  if(_np_rc EQUAL 0)
+    set(_sdpy ${PROJECT_SOURCE_DIR}/bench/still_drift.py)
+    foreach(_fl klt raft)
+      add_test(NAME bench.still_drift.${_fl}
+               COMMAND sh -c "$<TARGET_FILE:roft_track> '${_v101}' --flow ${_fl} --no-images --out '${_tout}_still_${_fl}' > /dev/null && ${ROFT_PYTHON} '${_sdpy}' '${_tout}_still_${_fl}/features.csv' --groundtruth '${_v101}/mav0/state_groundtruth_estimate0/data.csv' --json '${_tout}_still_${_fl}/still.json'")
+      set_tests_properties(bench.still_drift.${_fl} PROPERTIES PASS_REGULAR_EXPRESSION
+        "40 frames, 1[2-5][0-9] tracks of >= 30 frames: net motion median 0\\.00[0-4][0-9], .*body moved at most")
+    endforeach()
+    roft_cli_error_test(bench.still_drift.bad_row 1 "bad_still.csv: line 3: expected integers timestamp_ns,id and numbers u,v"
+      "printf 'timestamp_ns,id,u,v\\n1,0,2,3\\n1,x,2,3\\n' > '${_tout}_bad_still.csv' && ${ROFT_PYTHON} '${_sdpy}' '${_tout}_bad_still.csv'")
+  endif()
 endif()
 if(TARGET refine_gates)
   # A sequence against itself: every gate accepts nearly all (the reference is the same refinement).
@@ -392,6 +407,10 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --refine-warp rigid")
   roft_cli_error_test(examples.roft_vio.bad_refine_warp_f 2 "--refine-warp-f expects an F statistic in \\[0, 1000\\], got '-1'"
     "$<TARGET_FILE:roft_vio> --refine-warp-f -1")
+  roft_cli_error_test(examples.roft_vio.bad_refine_inside 2 "--refine-inside expects a fraction in \\(0, 1\\], got '0'"
+    "$<TARGET_FILE:roft_vio> --refine-inside 0")
+  roft_cli_error_test(examples.roft_track.bad_refine_inside 2 "--refine-inside expects a fraction in \\(0, 1\\], got '1.5'"
+    "$<TARGET_FILE:roft_track> --refine-inside 1.5 ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/V1_01_mini")
   roft_cli_error_test(examples.roft_vio.refine_warp_without_anchor 2 "--refine-warp has no effect with --refine drop \\(it is the anchor modes'\\)"
     "$<TARGET_FILE:roft_vio> --refine drop --refine-warp affine")
   roft_cli_error_test(examples.roft_vio.bad_hold_contrast 2 "--hold-contrast expects a contrast in DN in \\[0, 255\\], got '-1'"

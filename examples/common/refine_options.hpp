@@ -24,6 +24,9 @@
   "                        noise-free patches, convergence at the noise-limited precision (default on;\n" \
   "                        off: the absolute gates of before; docs/frontend.md section 8)\n" \
   "  --refine-window H     the refinement's patch half size: (2H+1)^2 pixels, H in [1, 20] (default 5)\n" \
+  "  --refine-inside F     the fraction of a patch that must be inside the images for its point to be\n" \
+  "                        refined, the rest left out, in (0, 1] (default 1: the whole patch; 0.5 measured in\n" \
+  "                        docs/frontend.md section 12)\n" \
   "  --refine-max-drop F   with anchor-drop: when more than this fraction of a frame's points would be\n" \
   "                        lost, none is (the frame is at fault; default 0.5; 1: never vetoed)\n" \
   "  --refine-max-flat N   with anchor-drop: a track whose patch has been too flat to align for more than N\n" \
@@ -45,6 +48,7 @@ struct RefineOptions {
   double smooth_px = flow::RefineParams{}.smooth_sigma_px;
   bool noise = flow::RefineParams{}.estimate_noise;
   int half_window = flow::RefineParams{}.half_window;
+  double min_inside_fraction = flow::RefineParams{}.min_inside_fraction;
   double max_drop_fraction = flow::AnchorParams{}.max_drop_fraction;
   int max_flat_frames = flow::AnchorParams{}.max_flat_frames;
   flow::PatchWarp warp = flow::AnchorParams{}.warp;
@@ -68,7 +72,11 @@ struct RefineOptions {
       noise = cli.onoff(opt, value());
     else if (opt == "--refine-window")
       half_window = cli.number<int>(opt, value(), 1, 20, "an integer half size in [1, 20]");
-    else if (opt == "--refine-max-drop")
+    else if (opt == "--refine-inside") {
+      const std::string v = value();
+      min_inside_fraction = cli.number<double>(opt, v, 0.0, 1.0, "a fraction in (0, 1]");
+      if (!(min_inside_fraction > 0)) cli.usage_error(opt + " expects a fraction in (0, 1], got '" + v + "'");
+    } else if (opt == "--refine-max-drop")
       max_drop_fraction = cli.number<double>(opt, value(), 0.0, 1.0, "a fraction in [0, 1]");
     else if (opt == "--refine-warp")
       warp = cli.choice<flow::PatchWarp>(opt, value(), {{"translation", flow::PatchWarp::translation},
@@ -108,6 +116,7 @@ struct RefineOptions {
     rp.smooth_sigma_px = smooth_px;
     rp.estimate_noise = noise;
     rp.half_window = half_window;
+    rp.min_inside_fraction = min_inside_fraction;
     return rp;
   }
   flow::AnchorParams anchor_params() const {
@@ -129,6 +138,8 @@ struct RefineOptions {
     if (noise != flow::RefineParams{}.estimate_noise) l += noise ? ", noise-relative gates" : ", absolute gates";
     if (half_window != flow::RefineParams{}.half_window)
       std::snprintf(b, sizeof b, ", %dx%d patches", 2 * half_window + 1, 2 * half_window + 1), l += b;
+    if (min_inside_fraction != flow::RefineParams{}.min_inside_fraction)
+      std::snprintf(b, sizeof b, ", %g of a patch inside", min_inside_fraction), l += b;
     if (mode == "anchor-drop" && max_drop_fraction != flow::AnchorParams{}.max_drop_fraction)
       std::snprintf(b, sizeof b, ", drop veto above %g", max_drop_fraction), l += b;
     if (mode == "anchor-drop" && max_flat_frames != flow::AnchorParams{}.max_flat_frames) {

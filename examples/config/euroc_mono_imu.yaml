@@ -53,6 +53,9 @@ max_speed: 6.0
 # roft's initialization check (not a VINS key): an attempt whose scale has a relative standard
 # deviation above this is refused and retried (docs/estimator.md, failure detection).
 init_max_scale_rel_std: 0.2
+# roft's key (not VINS'): the feature positions' standard deviation, px at the virtual focal length
+# 460, which weighs the reprojection residuals (VINS-Mono: 1.5, fixed in its code).
+pixel_sigma: 1.5
 
 # IMU
 acc_n: 0.08

@@ -12,9 +12,11 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <set>
 #include <string>
+#include <utility>
 
 #include "../test_support.hpp"
 #include "mh05_sim.hpp"
@@ -177,6 +179,45 @@ TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
   CHECK(m.gravity_max_deg < 1.0);
   CHECK(m.ate < 0.1);
   CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
+}
+
+// EstimatorParams::pixel_sigma whitens the reprojection residuals (sqrt_info = focal_length / sigma):
+// weighed more (0.5 px), the tracks pull the states and the IMU factors take more of the error; weighed
+// less (5 px), the IMU holds them. Measured on 8 s of the 1 px noisy run: IMU r^T r mean 2.310 (sigma
+// 0.5) vs 0.035 (sigma 5); the reprojection median moves little (1.411 vs 1.429 px: the features' 1 px
+// noise dominates it), so only the IMU's share is checked, with a factor 10 of margin. A window that
+// ignored the parameter would give the same; the default is VINS-Mono's 460 / 1.5, to the bit.
+TEST_CASE("sliding window: pixel_sigma weighs the reprojection residuals against the IMU") {
+  CHECK(EstimatorParams{}.pixel_sigma == 1.5);
+  CHECK(EstimatorParams{}.focal_length / EstimatorParams{}.pixel_sigma == roft::estimator::kProjectionSqrtInfo);
+  const Sim s = make_analytic_sim({8.0, 1.0, true, 11});
+  auto solve_means = [&](double sigma) {
+    EstimatorParams p = sim_params(s);
+    p.pixel_sigma = sigma;
+    SlidingWindow<10> est(p);
+    double reproj = 0, chi2 = 0;
+    int solves = 0;
+    run(est, s, [&](std::size_t, const roft::frontend::FeatureFrame& f) {
+      if (est.initialized() && est.last_solve().features > 0) {
+        reproj += est.last_solve().reprojection_median_px;
+        chi2 += est.last_solve().imu_chi2_mean;
+        ++solves;
+      }
+      return f;
+    });
+    REQUIRE(solves > 30);
+    return std::pair{reproj / solves, chi2 / solves};
+  };
+  const auto [reproj_tight, chi2_tight] = solve_means(0.5);
+  const auto [reproj_loose, chi2_loose] = solve_means(5.0);
+  std::printf("[pixel_sigma] reprojection median %.3f px (sigma 0.5) vs %.3f (sigma 5); IMU r^T r mean %.3f vs %.3f\n",
+              reproj_tight, reproj_loose, chi2_tight, chi2_loose);
+  CHECK(chi2_tight > 10 * chi2_loose);
+  for (const double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    EstimatorParams p = sim_params(s);
+    p.pixel_sigma = bad;
+    CHECK_THROWS_WITH(SlidingWindow<10>{p}, doctest::Contains("pixel_sigma and focal_length must be > 0"));
+  }
 }
 
 TEST_CASE("sliding window: a speed bound below the motion's speed resets, with the reason, and the run goes on") {

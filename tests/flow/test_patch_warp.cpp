@@ -90,8 +90,8 @@ struct SceneRun {
 /// `start` as FeatureTracker does (next query = query + flow); every point must stay tracked.
 template <class MAt, class TAt>
 SceneRun track_scene(const AnchorParams& ap, MAt M_at, TAt t_at, int frames, const std::vector<Eigen::Vector2f>& start,
-                     double sigma = 0, unsigned seed = 0) {
-  AnchoredFlow<TruthFlow> flow(TruthFlow{}, {}, ap);
+                     double sigma = 0, unsigned seed = 0, const RefineParams& rp = {}) {
+  AnchoredFlow<TruthFlow> flow(TruthFlow{}, rp, ap);
   std::mt19937 rng(seed);
   std::mt19937* noise = sigma > 0 ? &rng : nullptr;
   flow.reset(render_warped(M_at(0), t_at(0), sigma, noise));
@@ -232,6 +232,30 @@ TEST_SUITE("frontend") {
     CHECK(ss.anchored == 19 * static_cast<int>(start.size()));  // anchored in frame 1, never again
     CHECK(sa.anchored == 19 * static_cast<int>(start.size()));
     CHECK(st.reanchored > 0);  // the turned patch no longer correlates
+  }
+
+  TEST_CASE("AnchoredFlow into the border: with min_inside_fraction the part of the patch inside keeps the track anchored; whole patches lose it") {
+    // The scene moves (-0.35, +0.3) px per frame for 20 frames, taking points from 8-9 px off the left
+    // and bottom borders to 1.6-2 px (7-8 of their patches' 11 columns inside, 64-73 %). TruthFlow's
+    // estimate is 0.5 px off in every step. With min_inside_fraction 0.5 the anchors keep
+    // aligning the part of the patch inside (measured: 0.0006 px worst after 20 frames, the 3 points
+    // anchored in all 19 frames after their first); with whole patches only (1, the default) the
+    // refinement stops once the patch touches the border, and from there on every step's
+    // 0.5 px adds up (4.5 px).
+    auto M_at = [](int) { return Eigen::Matrix2d::Identity().eval(); };
+    auto t_at = [](int k) { return Eigen::Vector2d(-0.35 * k, 0.3 * k); };
+    const std::vector<Eigen::Vector2f> start{{9.0f, 60.3f}, {100.4f, 146.0f}, {8.6f, 146.0f}};
+    RefineParams inside_half;
+    inside_half.min_inside_fraction = 0.5;
+    const SceneRun part = track_scene(AnchorParams{}, M_at, t_at, 20, start, 0, 0, inside_half);
+    const SceneRun cut = track_scene(AnchorParams{}, M_at, t_at, 20, start);
+    MESSAGE("worst error after 20 frames into the border: the part inside " << part.worst_px << " px ("
+            << part.total.anchored << " anchor alignments), whole patches only " << cut.worst_px << " px ("
+            << cut.total.anchored << ")");
+    CHECK(part.worst_px < 0.05);
+    CHECK(part.total.anchored == 19 * static_cast<int>(start.size()));
+    CHECK(cut.worst_px > 1.0);
+    CHECK(cut.total.anchored < part.total.anchored);
   }
 
   TEST_CASE("warp_min_f: on a noisy shift without deformation the warp is rarely updated; without the test it follows the noise") {

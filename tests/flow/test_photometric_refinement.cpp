@@ -92,9 +92,13 @@ TEST_SUITE("frontend") {
       CHECK(r.outcome == RefineOutcome::flat);
       CHECK(r.d == Eigen::Vector2d(0.5, 0.5));
     }
-    SUBCASE("the patch leaves the image") {
+    SUBCASE("the patch leaves the image (any of it by default; more than min_inside_fraction of it)") {
       CHECK(refine_point(prev, next, {3, 60}, truth).outcome == RefineOutcome::outside);
       CHECK(refine_point(prev, next, {150, 60}, {8, 0}).outcome == RefineOutcome::outside);
+      RefineParams part;
+      part.min_inside_fraction = 0.5;
+      CHECK(refine_point(prev, next, {1, 1}, truth, part).outcome == RefineOutcome::outside);       // 49 of 121 inside
+      CHECK(refine_point(prev, next, {150, 60}, {13, 0}, part).outcome == RefineOutcome::outside);  // 2 of 11 columns in next
     }
     SUBCASE("the next image shows something else") {
       cv::Mat other(120, 160, CV_8UC1);
@@ -127,10 +131,76 @@ TEST_SUITE("frontend") {
       for (auto& p : q) p += Eigen::Vector2f(1.25f, 0.8f);
       q[2] = {2, 60};
     }
+    // With min_inside_fraction 0.5 the same point is refined from the 8 of its patch's 11 columns inside;
+    // one with under half of its patch inside keeps the base's estimate.
+    RefineParams part;
+    part.min_inside_fraction = 0.5;
+    RefinedFlow<FixedFlow> flow_part(base, part);
+    flow_part.reset(render(0, 0));
+    std::vector<Eigen::Vector2f> qp{{2, 60}, {1, 1}}, outp(2);
+    std::vector<std::uint8_t> okp(2);
+    flow_part.track(render(1.25, 0.8), qp, outp, okp);
+    CHECK((outp[0] - Eigen::Vector2f(1.25f, 0.8f)).norm() < 0.03f);
+    CHECK(outp[1] == Eigen::Vector2f(1.0f, 1.0f));
+    CHECK(flow_part.last_stats().refined == 1);
+    CHECK(flow_part.last_stats().outside == 1);
   }
 }
 
 TEST_SUITE("frontend") {
+  // With RefineParams::min_inside_fraction 0.5, near the border the samples of the patch inside both
+  // images are used: the shift is recovered as in the middle (same 0.03 px bound: 61-88 of the 121
+  // samples, so the 8-bit rounding's share grows by at most sqrt(121 / 61) = 1.4); with the default 1
+  // the same points are `outside`; away from the border the result is the same, bit for bit, whatever
+  // the fraction.
+  TEST_CASE("refine_point near the border with min_inside_fraction uses the part of the patch inside the images") {
+    const Eigen::Vector2d truth(1.3, 0.4);
+    const RefineImage prev(render(0, 0)), next(render(truth.x(), truth.y()));
+    CHECK(RefineParams{}.min_inside_fraction == 1.0);
+    const RefineParams whole;
+    RefineParams part;
+    part.min_inside_fraction = 0.5;
+    struct Case { Eigen::Vector2d p; int inside_min, inside_max; };
+    for (const Case& c : {Case{{2.2, 60}, 88, 88}, Case{{80, 1.5}, 66, 88}, Case{{155.5, 40.3}, 77, 88},
+                          Case{{3.4, 116.8}, 61, 80}}) {
+      CAPTURE(c.p.transpose());
+      const Eigen::Vector2d d0 = truth + Eigen::Vector2d(0.5, -0.4);
+      const RefineResult r = refine_point(prev, next, c.p, d0, part);
+      REQUIRE(r.outcome == RefineOutcome::refined);
+      CHECK((r.d - truth).norm() < 0.03);
+      CHECK(r.ncc > 0.99);
+      CHECK(r.samples >= c.inside_min);
+      CHECK(r.samples <= c.inside_max);
+      const RefineResult rw = refine_point(prev, next, c.p, d0, whole);
+      CHECK(rw.outcome == RefineOutcome::outside);
+      CHECK(rw.d == d0);
+    }
+    const RefineResult mid = refine_point(prev, next, {80, 60}, truth + Eigen::Vector2d(0.5, -0.4), part);
+    const RefineResult mid_whole = refine_point(prev, next, {80, 60}, truth + Eigen::Vector2d(0.5, -0.4), whole);
+    CHECK(mid.samples == 121);
+    CHECK(mid.d == mid_whole.d);
+    CHECK(mid.ncc == mid_whole.ncc);
+    CHECK(mid.residual_ss == mid_whole.residual_ss);
+    SUBCASE("a template cut by the border (NaN outside) is used where both images have the samples") {
+      Eigen::VectorXd T, T_whole;
+      REQUIRE(sample_template(prev, {2.2, 60}, part, T) == RefineOutcome::refined);
+      CHECK(T.size() == 121);
+      CHECK(T.array().isNaN().count() == 33);  // 3 of 11 columns outside: NaN
+      CHECK(sample_template(prev, {2.2, 60}, whole, T_whole) == RefineOutcome::outside);
+      const RefineResult r = align_template(T, next, {2.2, 60}, truth + Eigen::Vector2d(0.3, 0.3), part);
+      CHECK(r.outcome == RefineOutcome::refined);
+      CHECK(r.samples == 88);
+      CHECK((r.d - truth).norm() < 0.03);
+    }
+    SUBCASE("the fraction must be in (0, 1]") {
+      for (const double f : {0.0, -0.5, 1.5}) {
+        RefineParams bad;
+        bad.min_inside_fraction = f;
+        CHECK_THROWS_WITH(RefinedFlow<FixedFlow>(FixedFlow{}, bad), doctest::Contains("min_inside_fraction must be in (0, 1]"));
+      }
+    }
+  }
+
   TEST_CASE("RefinedFlow with drop_untrusted reports points whose refinement fails as lost, keeps flat ones") {
     FixedFlow base;
     base.d = {2.25f, 0.8f};  // 1 px off the true (1.25, 0.8)

@@ -87,6 +87,9 @@ struct EstimatorParams {
   double max_solver_time = 0.04;      ///< s per solve
   double keyframe_parallax = 10.0;    ///< px at focal_length
   double focal_length = 460.0;        ///< VINS-Mono's virtual focal length, px
+  /// The feature positions' standard deviation, px at focal_length: the reprojection residual is
+  /// whitened by sqrt_info = focal_length / pixel_sigma (VINS-Mono: 460 / 1.5, its KLT's precision).
+  double pixel_sigma = 1.5;
   enum class Loss { Huber, Cauchy };
   Loss loss = Loss::Huber;
   double loss_scale = 1.0;            ///< on the whitened residual (VINS-Mono: Huber 1.0)
@@ -152,6 +155,7 @@ struct EstimatorParams {
     p.keyframe_parallax = c.keyframe_parallax;
     p.max_speed = c.max_speed;
     p.alignment.max_scale_rel_std = c.init_max_scale_rel_std;
+    p.pixel_sigma = c.pixel_sigma;
     return p;
   }
 };
@@ -214,6 +218,9 @@ class SlidingWindow {
     require(params_.max_num_iterations > 0 && params_.max_solver_time > 0,
             "SlidingWindow: max_num_iterations and max_solver_time must be > 0");
     require(params_.max_init_frames >= N + 1, "SlidingWindow: max_init_frames must be >= N + 1");
+    if (!(params_.pixel_sigma > 0 && params_.focal_length > 0 && std::isfinite(params_.focal_length / params_.pixel_sigma)))
+      throw Error("SlidingWindow: pixel_sigma and focal_length must be > 0 and finite, got pixel_sigma " +
+                  std::to_string(params_.pixel_sigma) + ", focal_length " + std::to_string(params_.focal_length));
     clear_state();
   }
   SlidingWindow(const SlidingWindow&) = delete;
@@ -634,7 +641,8 @@ class SlidingWindow {
       const FeaturePerFrame& oi = tr.at(tr.start_frame);
       for (int j = tr.start_frame + 1; j <= tr.end_frame(); ++j) {
         const FeaturePerFrame& oj = tr.at(j);
-        auto f = std::make_shared<ProjectionTdFactor>(oi.point, oj.point, oi.velocity, oj.velocity, oi.td, oj.td);
+        auto f = std::make_shared<ProjectionTdFactor>(oi.point, oj.point, oi.velocity, oj.velocity, oi.td, oj.td,
+                                                      params_.focal_length / params_.pixel_sigma);
         problem.AddResidualBlock(f.get(), loss.get(), pose_[tr.start_frame], pose_[j], ex_, &inv[fi], td_);
         proj.push_back({std::move(f), tr.start_frame, j, fi});
         ++blocks;

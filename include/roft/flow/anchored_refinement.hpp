@@ -215,9 +215,12 @@ class AnchoredFlow {
     const RefineResult rh = internal::align_warped<0>(T, cur, q, d, A_h, ap, anchor_.max_warp_scale);
     if (rw.outcome == RefineOutcome::refined) {
       const int k = anchor_.warp == PatchWarp::affine ? 4 : 2;
-      const double dof = static_cast<double>(T.size()) - 4 - k;
-      const bool better = rh.outcome != RefineOutcome::refined ||
-                          (rh.residual_ss - rw.residual_ss) / k > anchor_.warp_min_f * rw.residual_ss / dof;
+      // (near the border the two alignments may use different samples: the held one's SSR is scaled to
+      // the warped one's count; away from it both use the whole patch)
+      const double dof = static_cast<double>(rw.samples) - 4 - k;
+      const bool held = rh.outcome == RefineOutcome::refined;
+      const double ssr_held = !held || rh.samples == rw.samples ? rh.residual_ss : rh.residual_ss * rw.samples / rh.samples;
+      const bool better = !held || (ssr_held - rw.residual_ss) / k > anchor_.warp_min_f * rw.residual_ss / dof;
       if (better) {
         A = A_w;
         ++stats_.warped;

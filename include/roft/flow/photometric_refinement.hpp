@@ -36,6 +36,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <span>
 #include <string>
 #include <utility>
@@ -80,13 +81,22 @@ struct RefineParams {
   /// (docs/frontend.md section 8: in the dark the absolute gates drop precise alignments); false
   /// keeps noise_dn as given (0: the absolute gates of before).
   bool estimate_noise = true;
+  /// The fraction of a patch's samples, in (0, 1], that must lie inside the images for a point to be
+  /// refined: the samples outside are left out of the fit, the texture test, the NCC and the residual
+  /// (RefineResult::samples counts those used). 1 (the default): the whole patch, so a point within
+  /// half_window of the border keeps Base's estimate. 0.5 (docs/frontend.md section 12): the tracks that
+  /// reach the border err 2-4x less (0.1-0.7 px median after 5-20 frames on the renders, KLT's 0.2-0.6),
+  /// every preset's tracks are more precise, and yet the odometry is not better (25 of 36 rendered runs
+  /// at or under KLT's ATE against 26; the recorded MH_01 30 s with auto-exposure jumps 0.0221 m against
+  /// 0.0093): not the default.
+  double min_inside_fraction = 1.0;
 };
 
 /// Why a point's refinement was or was not used (counted per frame in RefineStats).
 enum class RefineOutcome : std::uint8_t {
   refined,          ///< accepted
   not_tracked,      ///< Base had no estimate (ok = 0)
-  outside,          ///< the patch leaves one of the images
+  outside,          ///< the patch leaves one of the images (more than RefineParams::min_inside_fraction allows)
   flat,             ///< too little texture
   diverged,         ///< no convergence, singular system, or implausible gain
   moved_too_far,    ///< converged farther than max_correction_px from Base's estimate
@@ -166,28 +176,42 @@ struct RefineResult {
   double gain = 1, offset = 0, ncc = 0;
   /// Σ_x [next(...) − α T(x) − β]² at the result (DN²), once the patch could be sampled there.
   double residual_ss = 0;
+  int samples = 0;  ///< the patch samples inside both images that the result used (all, away from the border)
   int iterations = 0;
   RefineOutcome outcome = RefineOutcome::diverged;
 };
 
 /// A (2h+1)^2 template sampled around p in `img` (row-major, bilinear), for refine_point and for
-/// aligning a track's anchor patch; `outside` when the patch leaves the image, `flat` when its
-/// smallest structure-tensor eigenvalue per pixel is below min_eigenvalue, else `refined` (usable).
+/// aligning a track's anchor patch; `outside` when less than params.min_inside_fraction of the patch
+/// is inside the image (the samples outside are NaN in T, and left out wherever T is used), `flat`
+/// when its smallest structure-tensor eigenvalue per sample is below min_eigenvalue, else `refined`
+/// (usable).
 inline RefineOutcome sample_template(const RefineImage& img, const Eigen::Vector2d& p, const RefineParams& params,
                                      Eigen::VectorXd& T) {
   const int h = params.half_window, n = (2 * h + 1) * (2 * h + 1);
-  if (!img.inside(p.x() - h, p.y() - h) || !img.inside(p.x() + h, p.y() + h)) return RefineOutcome::outside;
+  const bool whole = img.inside(p.x() - h, p.y() - h) && img.inside(p.x() + h, p.y() + h);
+  int m = n;  // the samples inside
+  if (!whole) {
+    m = 0;
+    for (int j = -h; j <= h; ++j)
+      for (int i = -h; i <= h; ++i) m += img.inside(p.x() + i, p.y() + j);
+    if (m < params.min_inside_fraction * n) return RefineOutcome::outside;
+  }
   T.resize(n);
   Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
   for (int j = -h, k = 0; j <= h; ++j)
     for (int i = -h; i <= h; ++i, ++k) {
+      if (!whole && !img.inside(p.x() + i, p.y() + j)) {
+        T[k] = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
       T[k] = internal::bilinear(img.intensity, p.x() + i, p.y() + j);
       const double gx = internal::bilinear(img.grad_x, p.x() + i, p.y() + j);
       const double gy = internal::bilinear(img.grad_y, p.x() + i, p.y() + j);
       S += Eigen::Vector2d(gx, gy) * Eigen::RowVector2d(gx, gy);
     }
   const double lambda_min = 0.5 * (S.trace() - std::sqrt(std::pow(S(0, 0) - S(1, 1), 2) + 4 * S(0, 1) * S(0, 1)));
-  return lambda_min / n < params.min_eigenvalue ? RefineOutcome::flat : RefineOutcome::refined;
+  return lambda_min / m < params.min_eigenvalue ? RefineOutcome::flat : RefineOutcome::refined;
 }
 
 namespace internal {
@@ -210,8 +234,10 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
   Eigen::Matrix2d A = A_io;
   if constexpr (NW == 2) A = (Eigen::Matrix2d() << 0.5 * (A(0, 0) + A(1, 1)), -0.5 * (A(1, 0) - A(0, 1)),
                               0.5 * (A(1, 0) - A(0, 1)), 0.5 * (A(0, 0) + A(1, 1))).finished();
-  // The patch's four corners decide whether it is inside (a linear warp maps the square's hull to the
-  // hull of the corners' images).
+  // The patch's four corners decide whether it is whole inside (a linear warp maps the square's hull
+  // to the hull of the corners' images). Near the border (or with a template cut by it: NaN samples)
+  // only the samples inside both images are used, if they are at least min_inside_fraction of the
+  // patch; `valid` marks them, for the current c and A.
   auto inside = [&](const Eigen::Vector2d& c, const Eigen::Matrix2d& W) {
     for (const double sx : {-1.0, 1.0})
       for (const double sy : {-1.0, 1.0}) {
@@ -220,12 +246,44 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
       }
     return true;
   };
+  const bool T_whole = T.allFinite();
+  bool whole = true;
+  int used = n;
+  Eigen::Array<bool, Eigen::Dynamic, 1> valid;
+  auto mark = [&](const Eigen::Vector2d& c) {  // whole, valid and used for c, A; false when too few are inside
+    whole = T_whole && inside(c, A);
+    if (whole) {
+      used = n;
+      return true;
+    }
+    if (params.min_inside_fraction >= 1) return false;
+    valid.resize(n);
+    used = 0;
+    for (int j = -h, k = 0; j <= h; ++j)
+      for (int i = -h; i <= h; ++i, ++k) {
+        const Eigen::Vector2d q = c + A * Eigen::Vector2d(i, j);
+        valid[k] = std::isfinite(T[k]) && next.inside(q.x(), q.y());
+        used += valid[k];
+      }
+    return used >= params.min_inside_fraction * n;
+  };
+  // The used samples of a patch vector, in order (for the moments and the NCC off the border's patches).
+  auto compact = [&](const Eigen::VectorXd& v) {
+    Eigen::VectorXd out(used);
+    for (int k = 0, o = 0; k < n; ++k)
+      if (valid[k]) out[o++] = v[k];
+    return out;
+  };
   Eigen::VectorXd I(n);
   auto sample_next = [&] {
     const Eigen::Vector2d c = p + d;
-    if (!inside(c, A)) return false;
+    if (!mark(c)) return false;
     for (int j = -h, k = 0; j <= h; ++j)
       for (int i = -h; i <= h; ++i, ++k) {
+        if (!whole && !valid[k]) {
+          I[k] = 0;
+          continue;
+        }
         const Eigen::Vector2d q = c + A * Eigen::Vector2d(i, j);
         I[k] = internal::bilinear(next.intensity, q.x(), q.y());
       }
@@ -237,16 +295,20 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
   }
   double alpha = 1, beta = 0;  // gain and offset start from the patches' moments at Base's estimate
   {
-    const double mt = T.mean(), mi = I.mean();
-    const double st = std::sqrt((T.array() - mt).square().mean()), si = std::sqrt((I.array() - mi).square().mean());
-    alpha = st > 1e-6 ? si / st : 1.0;
-    beta = mi - alpha * mt;
+    auto moments = [&](const Eigen::VectorXd& Tu, const Eigen::VectorXd& Iu) {
+      const double mt = Tu.mean(), mi = Iu.mean();
+      const double st = std::sqrt((Tu.array() - mt).square().mean()), si = std::sqrt((Iu.array() - mi).square().mean());
+      alpha = st > 1e-6 ? si / st : 1.0;
+      beta = mi - alpha * mt;
+    };
+    if (whole) moments(T, I);
+    else moments(compact(T), compact(I));
   }
   bool converged = false;
   for (int it = 0; it < params.max_iterations; ++it) {
     res.iterations = it + 1;
     const Eigen::Vector2d c = p + d;
-    if (!inside(c, A)) {
+    if (!mark(c)) {
       res.outcome = RefineOutcome::outside;
       res.d = d0;
       return res;
@@ -256,6 +318,7 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
     VecN J;
     for (int j = -h, k = 0; j <= h; ++j)
       for (int i = -h; i <= h; ++i, ++k) {
+        if (!whole && !valid[k]) continue;
         const Eigen::Vector2d q = c + A * Eigen::Vector2d(i, j);
         const double r = internal::bilinear(next.intensity, q.x(), q.y()) - alpha * T[k] - beta;
         const double gx = internal::bilinear(next.grad_x, q.x(), q.y()), gy = internal::bilinear(next.grad_y, q.x(), q.y());
@@ -321,15 +384,20 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
     res.outcome = RefineOutcome::outside;
     return res;
   }
-  const Eigen::ArrayXd tz = T.array() - T.mean(), iz = I.array() - I.mean();
-  const double den = std::sqrt((tz.square().sum()) * (iz.square().sum()));
-  res.ncc = den > 0 ? (tz * iz).sum() / den : 0.0;
-  if (params.noise_dn > 0 && den > 0) {  // the NCC of the noise-free patches (RefineParams::noise_dn)
-    const double s2 = params.noise_dn * params.noise_dn;
-    const double f_t = std::max(1 - s2 / tz.square().mean(), 0.5), f_i = std::max(1 - s2 / iz.square().mean(), 0.5);
-    res.ncc /= std::sqrt(f_t * f_i);
-  }
-  res.residual_ss = (I.array() - alpha * T.array() - beta).square().sum();
+  auto score = [&](const Eigen::VectorXd& Tu, const Eigen::VectorXd& Iu) {
+    const Eigen::ArrayXd tz = Tu.array() - Tu.mean(), iz = Iu.array() - Iu.mean();
+    const double den = std::sqrt((tz.square().sum()) * (iz.square().sum()));
+    res.ncc = den > 0 ? (tz * iz).sum() / den : 0.0;
+    if (params.noise_dn > 0 && den > 0) {  // the NCC of the noise-free patches (RefineParams::noise_dn)
+      const double s2 = params.noise_dn * params.noise_dn;
+      const double f_t = std::max(1 - s2 / tz.square().mean(), 0.5), f_i = std::max(1 - s2 / iz.square().mean(), 0.5);
+      res.ncc /= std::sqrt(f_t * f_i);
+    }
+    res.residual_ss = (Iu.array() - alpha * Tu.array() - beta).square().sum();
+  };
+  if (whole) score(T, I);
+  else score(compact(T), compact(I));
+  res.samples = used;
   res.gain = alpha;
   res.offset = beta;
   if (res.ncc < params.min_ncc) {
@@ -406,6 +474,8 @@ class RefinedFlow {
       : base_(std::move(base)), params_(params), frame_params_(params) {
     require(params.half_window >= 1 && params.max_iterations >= 1 && params.max_correction_px > 0,
             "RefinedFlow: half_window and max_iterations must be >= 1 and max_correction_px > 0");
+    require(params.min_inside_fraction > 0 && params.min_inside_fraction <= 1,
+            "RefinedFlow: min_inside_fraction must be in (0, 1], got " + std::to_string(params.min_inside_fraction));
     RefineImage::check_smooth_sigma("RefinedFlow", params.smooth_sigma_px);
     noise_gain_ = smoothed_noise_gain(params.smooth_sigma_px);
   }
