@@ -71,13 +71,15 @@ TRACKERS = {
     # the default with the part of a patch inside the images used near the border, if at least half
     # (flow::RefineParams::min_inside_fraction, docs/frontend.md section 12; the default refines whole patches only)
     "raft-border": ["--tracker", "raft", "--refine-inside", "0.5"],
+    # the default with the veto's kept points keeping their anchors (AnchorParams::veto_keeps_anchor, docs/frontend.md section 13)
+    "raft-vetokeep": ["--tracker", "raft", "--refine-veto-anchor", "keep"],
     "klt": ["--tracker", "klt"],
 }
 LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracked", "raft-flatkept": "RAFT (roft), flat tracks kept",
           "raft-abs": "RAFT (roft), absolute gates", "raft-paper": "RAFT (paper)",
           "raft-refined": "RAFT refined", "raft-smooth": "RAFT (roft), smoothed", "raft-21": "RAFT (roft), 21x21",
           "raft-translation": "RAFT (roft), translated anchors", "raft-affine-always": "RAFT (roft), affine anchors, no F test",
-          "raft-similarity": "RAFT (roft), similarity anchors", "raft-border": "RAFT (roft), border patches",
+          "raft-similarity": "RAFT (roft), similarity anchors", "raft-border": "RAFT (roft), border patches", "raft-vetokeep": "RAFT (roft), veto keeps anchors",
           "klt": "KLT"}
 
 

@@ -3,7 +3,7 @@
 //
 //   roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]
 //            [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine off|on|drop|anchor|anchor-drop]
-//            [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F] [--refine-max-flat N]
+//            [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-inside F] [--refine-max-drop F] [--refine-max-flat N] [--refine-veto-anchor keep|renew]
 //            [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features] [--reanchor depth|point]
 //            [--init-frames window|all] [--replay FEATURES_CSV] [--bad-rows error|skip] [--unsorted error|sort]
 //            [--vision-gap S]
@@ -110,7 +110,7 @@ namespace {
 const char* kUsage =
     "usage: roft_vio [--dataset DIR] [--config FILE] [--tracker raft|klt] [--out DIR] [--frames N]\n"
     "                [--publish-hz HZ] [--scale S] [--iters N] [--weights FILE] [--refine on|off|drop|anchor|anchor-drop]\n"
-    "                [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-max-drop F] [--refine-max-flat N]\n"
+    "                [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-inside F] [--refine-max-drop F] [--refine-max-flat N] [--refine-veto-anchor keep|renew]\n"
     "                [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "                [--bad-rows error|skip] [--unsorted error|sort] [--vision-gap S]\n"
@@ -473,6 +473,7 @@ int main(int argc, char** argv) {
                           {"refine_min_inside_fraction", raft_refined ? o.refine.min_inside_fraction : 0.0},
                           {"refine_max_drop_fraction", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_drop_fraction : 0.0},
                           {"refine_max_flat_frames", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_flat_frames : -1},
+                          {"refine_veto_keeps_anchor", raft_refined && o.refine.mode == "anchor-drop" && o.refine.veto_keeps_anchor},
                           {"refine_warp", raft_refined && o.refine.anchored() ? (o.refine.warp == flow::PatchWarp::affine ? "affine"
                                           : o.refine.warp == flow::PatchWarp::similarity ? "similarity" : "translation") : "none"},
                           {"refine_warp_min_f", raft_refined && o.refine.anchored() && o.refine.warp != flow::PatchWarp::translation

@@ -411,6 +411,10 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --refine-inside 0")
   roft_cli_error_test(examples.roft_track.bad_refine_inside 2 "--refine-inside expects a fraction in \\(0, 1\\], got '1.5'"
     "$<TARGET_FILE:roft_track> --refine-inside 1.5 ${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/V1_01_mini")
+  roft_cli_error_test(examples.roft_vio.bad_refine_veto_anchor 2 "--refine-veto-anchor expects keep or renew, got 'old'"
+    "$<TARGET_FILE:roft_vio> --refine-veto-anchor old")
+  roft_cli_error_test(examples.roft_vio.refine_veto_anchor_without_drop 2 "--refine-veto-anchor has no effect with --refine anchor \\(it is anchor-drop's\\)"
+    "$<TARGET_FILE:roft_vio> --refine anchor --refine-veto-anchor keep")
   roft_cli_error_test(examples.roft_vio.refine_warp_without_anchor 2 "--refine-warp has no effect with --refine drop \\(it is the anchor modes'\\)"
     "$<TARGET_FILE:roft_vio> --refine drop --refine-warp affine")
   roft_cli_error_test(examples.roft_vio.bad_hold_contrast 2 "--hold-contrast expects a contrast in DN in \\[0, 255\\], got '-1'"

@@ -29,6 +29,8 @@
   "                        docs/frontend.md section 12)\n" \
   "  --refine-max-drop F   with anchor-drop: when more than this fraction of a frame's points would be\n" \
   "                        lost, none is (the frame is at fault; default 0.5; 1: never vetoed)\n" \
+  "  --refine-veto-anchor V with anchor-drop: what the veto's kept points anchor on: renew (default: the\n" \
+  "                        vetoed frame's patch) or keep (the anchor they had; docs/frontend.md section 13)\n" \
   "  --refine-max-flat N   with anchor-drop: a track whose patch has been too flat to align for more than N\n" \
   "                        consecutive frames is lost, unless more than the --refine-max-drop fraction of\n" \
   "                        the frame's points are flat (default 3; -1: kept; docs/frontend.md section 9)\n" \
@@ -51,6 +53,7 @@ struct RefineOptions {
   double min_inside_fraction = flow::RefineParams{}.min_inside_fraction;
   double max_drop_fraction = flow::AnchorParams{}.max_drop_fraction;
   int max_flat_frames = flow::AnchorParams{}.max_flat_frames;
+  bool veto_keeps_anchor = flow::AnchorParams{}.veto_keeps_anchor;
   flow::PatchWarp warp = flow::AnchorParams{}.warp;
   double warp_min_f = flow::AnchorParams{}.warp_min_f;
   std::string first_given;        ///< the first --refine-* option given (not --refine itself); for check()
@@ -84,12 +87,15 @@ struct RefineOptions {
                                                         {"affine", flow::PatchWarp::affine}});
     else if (opt == "--refine-warp-f")
       warp_min_f = cli.number<double>(opt, value(), 0.0, 1000.0, "an F statistic in [0, 1000]");
+    else if (opt == "--refine-veto-anchor")
+      veto_keeps_anchor = cli.choice<bool>(opt, value(), {{"keep", true}, {"renew", false}});
     else if (opt == "--refine-max-flat")
       max_flat_frames = cli.number<int>(opt, value(), -1, 1000, "a number of frames in [-1, 1000] (-1: flat tracks kept)");
     else
       return false;
     if (opt != "--refine" && first_given.empty()) first_given = opt;
-    if ((opt == "--refine-max-drop" || opt == "--refine-max-flat") && first_anchor_drop.empty()) first_anchor_drop = opt;
+    if ((opt == "--refine-max-drop" || opt == "--refine-max-flat" || opt == "--refine-veto-anchor") && first_anchor_drop.empty())
+      first_anchor_drop = opt;
     if ((opt == "--refine-warp" || opt == "--refine-warp-f") && first_anchored.empty()) first_anchored = opt;
     return true;
   }
@@ -123,6 +129,7 @@ struct RefineOptions {
     flow::AnchorParams ap;
     ap.max_drop_fraction = max_drop_fraction;
     ap.max_flat_frames = max_flat_frames;
+    ap.veto_keeps_anchor = veto_keeps_anchor;
     ap.warp = warp;
     ap.warp_min_f = warp_min_f;
     return ap;
@@ -146,6 +153,8 @@ struct RefineOptions {
       if (max_flat_frames < 0) l += ", flat tracks kept";
       else std::snprintf(b, sizeof b, ", flat tracks lost after %d frames", max_flat_frames), l += b;
     }
+    if (mode == "anchor-drop" && veto_keeps_anchor != flow::AnchorParams{}.veto_keeps_anchor)
+      l += veto_keeps_anchor ? ", the veto keeps anchors" : ", the veto renews anchors";
     if (anchored() && warp != flow::AnchorParams{}.warp)
       l += warp == flow::PatchWarp::similarity ? ", similarity-warped anchors"
            : warp == flow::PatchWarp::affine   ? ", affine-warped anchors"

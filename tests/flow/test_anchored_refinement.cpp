@@ -14,6 +14,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -145,7 +146,8 @@ TEST_SUITE("frontend") {
     CHECK(ok[2] == 0);
     for (int i = 0; i < 2; ++i) CHECK((out[i] - Eigen::Vector2f(0.37f, 0.23f)).norm() < 0.1f);
     // Another scene: the step and the anchors both fail for every track. That is the frame's fault
-    // (more than max_drop_fraction = 0.5 of its points): none is lost, all are anchored again.
+    // (more than max_drop_fraction = 0.5 of its points): none is lost, all are anchored again (unless
+    // AnchorParams::veto_keeps_anchor: the next test case).
     flow.base().d = {0.37f, 0.23f};
     q.pop_back(), out.pop_back(), ok.pop_back();
     for (std::size_t i = 0; i < q.size(); ++i) q[i] = q[i] + out[i];
@@ -172,6 +174,52 @@ TEST_SUITE("frontend") {
     AnchorParams bad;
     bad.max_drop_fraction = 1.5;
     CHECK_THROWS_WITH(AnchoredFlow<FixedFlow>(base, rp, bad), doctest::Contains("max_drop_fraction must be in [0, 1]"));
+  }
+
+  // A bad frame (here another scene: a gain jump's saturation or a blur does the same) makes every
+  // alignment fail, and the veto keeps the points at the base's estimate. The next frame is good
+  // again, with the base 0.9 px off: the anchors the tracks kept (veto_keeps_anchor) put them back on
+  // the truth; anchored again on the bad frame's patch (the default), they cannot be aligned there,
+  // the veto keeps them again, and the base's error stays. Measured: 0.084 px against 0.93 (bounds
+  // 0.2 and 0.5: one anchor alignment under 2 DN of noise, against most of the base's 0.9 px).
+  TEST_CASE("AnchoredFlow: the veto's kept points keep their anchors, so the next good frame aligns them") {
+    auto run = [](bool keep, AnchorStats& bad_frame, AnchorStats& next_frame) {
+      RefineParams rp;
+      rp.drop_untrusted = true;
+      AnchorParams ap;
+      ap.veto_keeps_anchor = keep;
+      AnchoredFlow<FixedFlow> flow(FixedFlow{{0.37f, 0.23f}}, rp, ap);
+      std::mt19937 rng(7);
+      flow.reset(render(0, 0, rng));
+      const std::vector<Eigen::Vector2f> start{{50, 50}, {120, 70}};
+      std::vector<Eigen::Vector2f> q = start, out(2);
+      std::vector<std::uint8_t> ok(2);
+      for (int k = 1; k <= 4; ++k) {
+        if (k == 4) flow.base().d = {0.37f + 0.9f, 0.23f};
+        flow.track(render(0.37 * k, 0.23 * k, rng, k == 3 ? 1 : 0), q, out, ok);
+        REQUIRE(ok[0]);
+        REQUIRE(ok[1]);
+        if (k == 3) bad_frame = flow.anchor_stats();
+        if (k == 4) next_frame = flow.anchor_stats();
+        for (std::size_t i = 0; i < q.size(); ++i) q[i] = q[i] + out[i];
+      }
+      double worst = 0;
+      for (std::size_t i = 0; i < q.size(); ++i)
+        worst = std::max(worst, (q[i].cast<double>() - (start[i].cast<double>() + Eigen::Vector2d(1.48, 0.92))).norm());
+      return worst;
+    };
+    AnchorStats bad_keep, next_keep, bad_renew, next_renew;
+    const double e_keep = run(true, bad_keep, next_keep), e_renew = run(false, bad_renew, next_renew);
+    MESSAGE("after a bad frame and a good one: kept anchors " << e_keep << " px, renewed " << e_renew << " px");
+    CHECK_FALSE(AnchorParams{}.veto_keeps_anchor);
+    CHECK(bad_keep.drop_vetoed == 2);
+    CHECK(bad_keep.reanchored == 0);
+    CHECK(next_keep.anchored == 2);
+    CHECK(e_keep < 0.2);
+    CHECK(bad_renew.drop_vetoed == 2);
+    CHECK(bad_renew.reanchored == 2);
+    CHECK(next_renew.anchored == 0);
+    CHECK(e_renew > 0.5);
   }
 
   // In the dark (a quarter of the contrast, 6 DN of white noise: the `dark` variant's noise at its

@@ -21,7 +21,9 @@
 // accepts it (the step's outcome untrusted: diverged, moved too far, low correlation; and the anchor
 // fails or the track has none); a flat or border point keeps its estimate as in RefinedFlow. When
 // more than anchor.max_drop_fraction of the frame's tracked points would be lost, none is: they keep
-// the flow's estimate and are anchored again (a blurred or noisy frame, not bad points).
+// the flow's estimate (a blurred, noisy or saturated frame, not bad points) and are anchored again on
+// this frame's patch there; with anchor.veto_keeps_anchor they keep their anchor instead, to be
+// aligned again in the next frame.
 // A track whose patch is flat (too little texture for either alignment: RefineOutcome::flat) has only
 // Base's estimate, and dense flow drifts there (docs/frontend.md section 9: on the renders such points
 // err 2.2-11 px median against 0.3-0.4 px for the textured ones): with refine.drop_untrusted, a track
@@ -42,6 +44,7 @@
 
 #include <bit>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <unordered_map>
 #include <utility>
@@ -66,6 +69,13 @@ struct AnchorParams {
   /// tracked points are flat, for any number of frames; negative: flat tracks are kept (as before
   /// 2026-12-21).
   int max_flat_frames = 3;
+  /// When the veto keeps a frame's points: true, a point that had an anchor keeps it (and its warp), so
+  /// the next frame aligns it against a good frame's patch again; false (the default), it is anchored
+  /// again on the vetoed frame's patch, where the flow put it, and a gain jump's frame moves the kept
+  /// tracks' anchors for good. Measured (docs/frontend.md section 13): true removes the recorded MH_01
+  /// auto-exposure variant's position jumps at the gain jumps during its standstill, and its ATE over
+  /// the 30 s is higher (0.0106 m against 0.0093; gain steps 0.0087 against 0.0068): not the default.
+  bool veto_keeps_anchor = false;
   /// How the anchor patch may deform (PatchWarp): translation (the patch as it was first seen, only
   /// moved; the default before 2026-12-24), similarity (turned and scaled) or affine (the default); the
   /// warp is carried from frame to frame with the track and reset to the identity when it is anchored
@@ -152,15 +162,23 @@ class AnchoredFlow {
         const bool have = had_anchor ? sample_template(cur, q + d, refine_, t.T) == RefineOutcome::refined
                                      : sample_template(prev, q, refine_, t.T) == RefineOutcome::refined;
         if (!have) t.T.resize(0);
+        // What the veto keeps of a pending point: its old anchor (veto_keeps_anchor), else the new one.
+        auto keep = [&](int flat_frames) {
+          if (!(had_anchor && anchor_.veto_keeps_anchor)) return std::optional<Track>{};
+          Track old = std::move(it->second);
+          old.flat_frames = flat_frames;
+          return std::optional<Track>{std::move(old)};
+        };
         if (refine_.drop_untrusted && untrusted(step[i])) {  // neither the step nor the anchor vouches for it
-          pending_.push_back({i, had_anchor, false, std::move(t)});
+          pending_.push_back({i, had_anchor, false, std::move(t), keep(0)});
           ++doubtful;
           continue;
         }
         t.flat_frames = step[i] == RefineOutcome::flat ? (known ? it->second.flat_frames : 0) + 1 : 0;
         flat += t.flat_frames > 0;
         if (refine_.drop_untrusted && anchor_.max_flat_frames >= 0 && t.flat_frames > anchor_.max_flat_frames) {
-          pending_.push_back({i, had_anchor, true, std::move(t)});
+          const int ff = t.flat_frames;
+          pending_.push_back({i, had_anchor, true, std::move(t), keep(ff)});
           continue;
         }
         ++(had_anchor ? stats_.reanchored : stats_.started);
@@ -181,6 +199,10 @@ class AnchoredFlow {
       ++(veto ? (p.flat ? stats_.flat_vetoed : stats_.drop_vetoed) : (p.flat ? stats_.flat_dropped : stats_.dropped));
       if (!veto) {
         ok[p.i] = 0;
+        continue;
+      }
+      if (p.kept) {  // its anchor from a good frame, aligned again in the next one
+        next_tracks.emplace(key(queries[p.i] + flow[p.i]), std::move(*p.kept));
         continue;
       }
       ++(p.had_anchor ? stats_.reanchored : stats_.started);
@@ -247,11 +269,13 @@ class AnchoredFlow {
   std::unordered_map<std::uint64_t, Track> tracks_;
   AnchorStats stats_;
   /// A point to be lost unless the frame's veto keeps it (neither alignment accepted it, or `flat`: it
-  /// has been flat for too long), with the track state it keeps if it is kept.
+  /// has been flat for too long), with the track state it keeps if it is kept: its old anchor (`kept`,
+  /// AnchorParams::veto_keeps_anchor), else `track`, anchored on this frame.
   struct Pending {
     std::size_t i;
     bool had_anchor, flat;
     Track track;
+    std::optional<Track> kept;
   };
   std::vector<Pending> pending_;
 };
