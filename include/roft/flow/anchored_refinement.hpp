@@ -44,7 +44,6 @@
 
 #include <bit>
 #include <cstdint>
-#include <optional>
 #include <span>
 #include <unordered_map>
 #include <utility>
@@ -159,28 +158,32 @@ class AnchoredFlow {
         }
       }
       if (!aligned) {  // a new track (or one without an anchor), or the view moved on: anchor (again)
-        const bool have = had_anchor ? sample_template(cur, q + d, refine_, t.T) == RefineOutcome::refined
-                                     : sample_template(prev, q, refine_, t.T) == RefineOutcome::refined;
-        if (!have) t.T.resize(0);
-        // What the veto keeps of a pending point: its old anchor (veto_keeps_anchor), else the new one.
-        auto keep = [&](int flat_frames) {
-          if (!(had_anchor && anchor_.veto_keeps_anchor)) return std::optional<Track>{};
-          Track old = std::move(it->second);
-          old.flat_frames = flat_frames;
-          return std::optional<Track>{std::move(old)};
+        auto anchor_new = [&] {  // on this frame at the estimate for a track that had one, else on the previous
+          const bool have = had_anchor ? sample_template(cur, q + d, refine_, t.T) == RefineOutcome::refined
+                                       : sample_template(prev, q, refine_, t.T) == RefineOutcome::refined;
+          if (!have) t.T.resize(0);
+        };
+        // A point the veto may keep: with veto_keeps_anchor a track that had an anchor keeps it (and its
+        // warp), else it is anchored on this frame.
+        const bool keep_old = had_anchor && anchor_.veto_keeps_anchor;
+        auto pend = [&](bool is_flat, int flat_frames) {
+          if (!keep_old) anchor_new();
+          Track kept = keep_old ? std::move(it->second) : std::move(t);
+          kept.flat_frames = flat_frames;
+          pending_.push_back({i, had_anchor, is_flat, keep_old, std::move(kept)});
         };
         if (refine_.drop_untrusted && untrusted(step[i])) {  // neither the step nor the anchor vouches for it
-          pending_.push_back({i, had_anchor, false, std::move(t), keep(0)});
+          pend(false, 0);
           ++doubtful;
           continue;
         }
         t.flat_frames = step[i] == RefineOutcome::flat ? (known ? it->second.flat_frames : 0) + 1 : 0;
         flat += t.flat_frames > 0;
         if (refine_.drop_untrusted && anchor_.max_flat_frames >= 0 && t.flat_frames > anchor_.max_flat_frames) {
-          const int ff = t.flat_frames;
-          pending_.push_back({i, had_anchor, true, std::move(t), keep(ff)});
+          pend(true, t.flat_frames);
           continue;
         }
+        anchor_new();
         ++(had_anchor ? stats_.reanchored : stats_.started);
       }
       flow[i] = d.cast<float>();
@@ -201,11 +204,7 @@ class AnchoredFlow {
         ok[p.i] = 0;
         continue;
       }
-      if (p.kept) {  // its anchor from a good frame, aligned again in the next one
-        next_tracks.emplace(key(queries[p.i] + flow[p.i]), std::move(*p.kept));
-        continue;
-      }
-      ++(p.had_anchor ? stats_.reanchored : stats_.started);
+      if (!p.kept_anchor) ++(p.had_anchor ? stats_.reanchored : stats_.started);  // else aligned again next frame
       next_tracks.emplace(key(queries[p.i] + flow[p.i]), std::move(p.track));
     }
     stats_.mean_correction_px = stats_.anchored > 0 ? corrected / stats_.anchored : 0.0;
@@ -269,13 +268,12 @@ class AnchoredFlow {
   std::unordered_map<std::uint64_t, Track> tracks_;
   AnchorStats stats_;
   /// A point to be lost unless the frame's veto keeps it (neither alignment accepted it, or `flat`: it
-  /// has been flat for too long), with the track state it keeps if it is kept: its old anchor (`kept`,
-  /// AnchorParams::veto_keeps_anchor), else `track`, anchored on this frame.
+  /// has been flat for too long), with the track state it keeps if it is kept: its old anchor
+  /// (`kept_anchor`, AnchorParams::veto_keeps_anchor) or one on this frame.
   struct Pending {
     std::size_t i;
-    bool had_anchor, flat;
+    bool had_anchor, flat, kept_anchor;
     Track track;
-    std::optional<Track> kept;
   };
   std::vector<Pending> pending_;
 };
