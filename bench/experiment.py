@@ -73,6 +73,9 @@ TRACKERS = {
     "raft-border": ["--tracker", "raft", "--refine-inside", "0.5"],
     # the default with the veto's kept points keeping their anchors (AnchorParams::veto_keeps_anchor, docs/frontend.md section 13)
     "raft-vetokeep": ["--tracker", "raft", "--refine-veto-anchor", "keep"],
+    # the default tracking only the images the estimator is given (10 of 20 Hz; pipeline::OdometryParams::
+    # track_every_image, docs/frontend.md section 14): RAFT's flow spans the skipped image
+    "raft-published": ["--tracker", "raft", "--track", "published"],
     "klt": ["--tracker", "klt"],
 }
 LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracked", "raft-flatkept": "RAFT (roft), flat tracks kept",
@@ -80,7 +83,7 @@ LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracke
           "raft-refined": "RAFT refined", "raft-smooth": "RAFT (roft), smoothed", "raft-21": "RAFT (roft), 21x21",
           "raft-translation": "RAFT (roft), translated anchors", "raft-affine-always": "RAFT (roft), affine anchors, no F test",
           "raft-similarity": "RAFT (roft), similarity anchors", "raft-border": "RAFT (roft), border patches", "raft-vetokeep": "RAFT (roft), veto keeps anchors",
-          "klt": "KLT"}
+          "raft-published": "RAFT (roft), published images only", "klt": "KLT"}
 
 
 def sh(cmd, log):
@@ -340,7 +343,9 @@ def load_run(run_dir):
     frames = run_dir / "frames.csv"
     if frames.exists():
         rows = [l.split(",") for l in frames.read_text().splitlines()[1:] if l]
-        r["features_per_frame"] = sum(int(c[1]) for c in rows) / max(1, len(rows))
+        # per tracked image (frames.csv's 13th column, tracked, since 2026-12-24; before, every image was)
+        tracked = [c for c in rows if len(c) < 13 or c[12].strip() != "0"]
+        r["features_per_frame"] = sum(int(c[1]) for c in tracked) / max(1, len(tracked))
         inits = initializations_s(run_dir / "events.txt")
         if rows and inits:  # the first initialization, seconds after the first image
             r["first_init_s"] = inits[0] - int(rows[0][0]) * 1e-9
@@ -463,7 +468,10 @@ def report(args):
              "affine-warped where an F test says the warp fits it better, since 2026-12-24; a point "
              "neither accepts is lost; gates relative to each frame's estimated noise) and the KD-tree then "
              "fundamental-matrix RANSAC rejectors; **RAFT (roft), translated anchors** = the default before 2026-12-24 "
-             "(`--refine-warp translation`: the first patch only moved); **RAFT (roft), border patches** = the "
+             "(`--refine-warp translation`: the first patch only moved); **RAFT (roft), published images only** = the "
+             "default tracking only the images handed to the estimator (`--track published`: 10 of 20 Hz, the flow "
+             "spanning the skipped image; its tracker statistics are over frames 0.1 s apart); "
+             "**RAFT (roft), border patches** = the "
              "default with `--refine-inside 0.5` (near the border the part of a patch inside the image is aligned, "
              "if at least half; the default aligns whole patches only); "
              "**RAFT (roft), absolute gates** = the default before 2026-12-21 "

@@ -6,7 +6,7 @@
 //            [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-inside F] [--refine-max-drop F] [--refine-max-flat N] [--refine-veto-anchor keep|renew]
 //            [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features] [--reanchor depth|point]
 //            [--init-frames window|all] [--replay FEATURES_CSV] [--bad-rows error|skip] [--unsorted error|sort]
-//            [--vision-gap S]
+//            [--vision-gap S] [--track all|published] [--realtime]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
@@ -15,6 +15,9 @@
 // --hold-contrast 0), out = roft_vio_out. The KLT tracker is VINS-Mono's front end
 // (CLAHE as the config's `equalize`, 21x21 pyramidal KLT, fundamental-matrix RANSAC at F_threshold).
 // --publish-hz: frames per second handed to the estimator (default: the config's `freq`; 0: all).
+// --track published: RAFT tracks only the images handed to the estimator (pipeline::OdometryParams::
+// track_every_image; docs/frontend.md section 14). --realtime: the images come at their timestamps and a
+// stale one (its successor has arrived) is dropped, counted in metrics.json's realtime_dropped.
 // --refine on|drop: RAFT's points refined on the full-resolution images (flow::RefinedFlow, roft's
 // addition to the paper's tracker); anchor: also aligned against each track's first patch, so that
 // the frame-to-frame errors do not accumulate (flow::AnchoredFlow); anchor-drop (the default): a
@@ -48,7 +51,8 @@
 //                       solve_imu_chi2 (largest IMU-factor r^T r after it),
 //                       solve_depth_m (median depth of the solved features after it, m),
 //                       solve_long_tracks (the frame's features with >= 4 observations in the window),
-//                       held (1: the tracker held the frame, --hold-contrast)
+//                       held (1: the tracker held the frame, --hold-contrast),
+//                       tracked (0: the tracker skipped it, --track published)
 //   events.txt          initialization attempts, resets, dropped frames, vision gaps (tracks across a gap
 //                       in the images that the IMU contradicted, restarted: docs/robustness.md)
 //   features.csv        with --features: timestamp_ns,id,u,v,x,y,vx,vy,track_count per feature per frame
@@ -74,6 +78,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -114,6 +119,7 @@ const char* kUsage =
     "                [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "                [--bad-rows error|skip] [--unsorted error|sort] [--vision-gap S]\n"
+    "                [--track all|published] [--realtime]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
     "  --config FILE     VINS-Mono / VINS-Fusion YAML (default " ROFT_DEFAULT_CONFIG ")\n"
@@ -139,7 +145,14 @@ const char* kUsage =
     "                    count): error (default, naming file and line) or skip (dropped with a warning)\n"
     "  --unsorted P      a row whose timestamp is before the previous row's: error (default) or sort\n"
     "  --vision-gap S    after more than S s without a frame, tracks across the gap that the IMU contradicts\n"
-    "                    are restarted (default 0.5; 0: never checked, VINS-Mono; docs/robustness.md)\n";
+    "                    are restarted (default 0.5; 0: never checked, VINS-Mono; docs/robustness.md)\n"
+    "  --track T         the images the tracker runs on: all (default; VINS-Mono: KLT needs small motion) or\n"
+    "                    published (RAFT only: those handed to the estimator, --publish-hz; the flow spans the\n"
+    "                    skipped ones, half the tracking per image; docs/frontend.md section 14)\n"
+    "  --realtime        live: images are given at their timestamps (the first at the start), and an image\n"
+    "                    whose successor has already arrived when it would be read is dropped, as a camera\n"
+    "                    driver's one-image queue drops it (counted; the IMU is never dropped). Results then\n"
+    "                    depend on the machine and its load; without it (offline) every image is processed\n";
 
 struct Options {
   std::string dataset = ROFT_DEFAULT_DATASET, config = ROFT_DEFAULT_CONFIG, tracker = "raft", out = "roft_vio_out";
@@ -159,6 +172,8 @@ struct Options {
   io::OnMalformed bad_rows = io::OnMalformed::error;
   io::OnUnsorted unsorted = io::OnUnsorted::error;
   double vision_gap_s = estimator::EstimatorParams{}.vision_gap_s;
+  std::string track = "";  // --track: all or published; "" = all (resolved after parsing)
+  bool realtime = false;   // --realtime: images at their timestamps, stale ones dropped
 };
 
 /// The tracker, with each frame's feature message optionally appended to a CSV (roft_track's format).
@@ -198,6 +213,7 @@ struct Result {
   std::vector<std::uint8_t> held;  // per record
   std::vector<std::string> unreadable;  // warnings: images that could not be decoded, skipped
   int images = 0;                       // images read (of --frames, unreadable ones included)
+  int realtime_dropped = 0;             // --realtime: images dropped because the next had arrived
   bool interrupted = false;             // SIGINT/SIGTERM stopped the loop before the last image
   double wall_s = 0;
 };
@@ -211,6 +227,7 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
   estimator::SlidingWindow<10> est(params);
   pipeline::OdometryParams op;
   op.publish_hz = o.publish_hz >= 0 ? o.publish_hz : cfg.freq;
+  op.track_every_image = o.track != "published";
   std::ofstream csv;
   if (o.features) {
     fs::create_directories(o.out);
@@ -240,6 +257,23 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
   for (; k < n && !examples::StopSignal::requested(); ++k) {
     const auto& e = images[static_cast<std::size_t>(k)];
     while (imu < ds.imu.size() && ds.imu[imu].t_ns <= e.t_ns) odo.add_imu(ds.imu[imu++]);
+    if (o.realtime) {  // the stream's clock: image k arrives at (t_k - t_0) after the start
+      const auto arrival = [&](int i) {
+        return t0 + std::chrono::nanoseconds(images[static_cast<std::size_t>(i)].t_ns - images[0].t_ns);
+      };
+      if (std::chrono::steady_clock::now() < arrival(k)) std::this_thread::sleep_until(arrival(k));
+      if (k + 1 < n && std::chrono::steady_clock::now() >= arrival(k + 1)) {  // stale: the next one is here
+        ++r.realtime_dropped;
+        bar.tick(k + 1);
+        continue;
+      }
+    }
+    if (!odo.tracks(e.t_ns)) {  // --track published: an image the rate control skips is not decoded
+      odo.add_image(e.t_ns, cv::Mat());
+      take_states();
+      bar.tick(k + 1);
+      continue;
+    }
     const cv::Mat img = cv::imread(e.path, cv::IMREAD_GRAYSCALE);
     if (img.empty()) {  // a corrupt or truncated file: skipped, as a camera's dropped frame
       r.unreadable.push_back(e.path + ": cannot decode the image (corrupt or not an image file); frame skipped");
@@ -262,7 +296,9 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
   take_states();
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.events = est.events();
-  r.held = tracker.held;
+  // held: one entry per tracked image; records: one per image read and decodable.
+  std::size_t h = 0;
+  for (const auto& rec : r.records) r.held.push_back(rec.tracked && h < tracker.held.size() ? tracker.held[h++] : 0);
   return r;
 }
 
@@ -297,12 +333,12 @@ void write_outputs(const Result& r, const io::EurocDataset& ds, const Options& o
   }
   {
     std::ostringstream f;
-    f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms,solve_features,solve_reprojection_px,solve_imu_chi2,solve_depth_m,solve_long_tracks,held\n";
+    f << "#timestamp [ns],features,published,estimated,track_ms,estimate_ms,solve_features,solve_reprojection_px,solve_imu_chi2,solve_depth_m,solve_long_tracks,held,tracked\n";
     for (std::size_t i = 0; i < r.records.size(); ++i) {
       const auto& k = r.records[i];
       f << k.t_ns << ',' << k.features << ',' << k.published << ',' << k.estimated << ',' << k.track_ms << ','
         << k.estimate_ms << ',' << k.solve_features << ',' << k.solve_reprojection_px << ','
-        << k.solve_imu_chi2 << ',' << k.solve_depth_m << ',' << k.solve_long_tracks << ',' << int(r.held[i]) << '\n';
+        << k.solve_imu_chi2 << ',' << k.solve_depth_m << ',' << k.solve_long_tracks << ',' << int(r.held[i]) << ',' << k.tracked << '\n';
     }
     io::write_file_atomically(o.out + "/frames.csv", f.str());
   }
@@ -355,6 +391,8 @@ int main(int argc, char** argv) {
       o.unsorted = cli.choice<io::OnUnsorted>(s, value(), {{"error", io::OnUnsorted::error}, {"sort", io::OnUnsorted::sort}});
     else if (s == "--vision-gap")
       o.vision_gap_s = cli.number<double>(s, value(), 0.0, 3600.0, "a time in s in [0, 3600] (0: off)");
+    else if (s == "--realtime") o.realtime = true;
+    else if (s == "--track") o.track = cli.choice<std::string>(s, value(), {{"all", "all"}, {"published", "published"}});
     else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
   }
@@ -363,6 +401,9 @@ int main(int argc, char** argv) {
   if (!o.replay.empty() && o.hold.given())
     cli.usage_error("--hold-contrast has no effect: --replay reads recorded tracks");
   if (!o.replay.empty()) o.tracker = "replay", o.refine.mode = "off";
+  if (o.track == "published" && o.tracker != "raft")
+    cli.usage_error("--track published: only the RAFT tracker's flow spans skipped images (KLT needs every image; --replay replays them)");
+  if (o.track.empty()) o.track = "all";
   o.hold_contrast_dn = o.hold.resolve(o.tracker == "raft");
   const examples::StopSignal stop;  // SIGINT/SIGTERM: stop reading, write everything so far
   try {
@@ -441,14 +482,23 @@ int main(int argc, char** argv) {
         std::printf("  %.2f s  %s: %s\n", 1e-9 * static_cast<double>(e.t_ns - t0), kind_name(e.kind), e.what.c_str());
     }
     double track = 0, estimate = 0;
-    int published = 0, held = 0;
-    for (const auto& k : r.records) track += k.track_ms, estimate += k.estimate_ms, published += k.published;
+    int published = 0, held = 0, tracked = 0;
+    for (const auto& k : r.records)
+      track += k.track_ms, estimate += k.estimate_ms, published += k.published, tracked += k.tracked;
     for (const std::uint8_t h : r.held) held += h;
     const double nrec = std::max<double>(1, static_cast<double>(r.records.size()));
-    std::printf("roft_vio: %zu images in %.1f s (%.1f frames/s): tracking %.1f ms/frame, estimator %.1f ms per "
+    std::printf("roft_vio: %zu images in %.1f s (%.1f frames/s): tracking %.1f ms/frame (%d tracked, %.1f ms each), estimator %.1f ms per "
                 "published frame (%d published, %d held, %zu unreadable); %zu poses, %d initialization(s), %d reset(s), %d dropped frame(s), %d vision gap(s)\n",
-                r.records.size(), r.wall_s, static_cast<double>(r.records.size()) / r.wall_s, track / nrec,
-                estimate / std::max(published, 1), published, held, r.unreadable.size(), r.states.size(), inits, resets, dropped, gaps);
+                r.records.size(), r.wall_s, static_cast<double>(r.records.size()) / r.wall_s, track / nrec, tracked,
+                track / std::max(tracked, 1), estimate / std::max(published, 1), published, held, r.unreadable.size(),
+                r.states.size(), inits, resets, dropped, gaps);
+    if (o.realtime) {
+      const double span = r.images > 1 ? 1e-9 * static_cast<double>(ds.cameras[0].images[static_cast<std::size_t>(r.images - 1)].t_ns -
+                                                                        ds.cameras[0].images[0].t_ns)
+                                       : 0.0;
+      std::printf("roft_vio: --realtime: %d of %d images dropped (the next one had arrived), %.1f s of stream in %.1f s\n",
+                  r.realtime_dropped, r.images, span, r.wall_s);
+    }
     std::printf("roft_vio: wrote %s/{trajectory.tum, trajectory.csv, frames.csv, events.txt}\n", o.out.c_str());
     if (r.states.empty()) {
       std::fprintf(stderr, "roft_vio: the estimator never initialized (see %s/events.txt)\n", o.out.c_str());
@@ -481,6 +531,10 @@ int main(int argc, char** argv) {
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
                           {"hold_contrast_dn", o.hold_contrast_dn},
                           {"held_frames", held},
+                          {"track", o.track},
+                          {"realtime", o.realtime},
+                          {"realtime_dropped", r.realtime_dropped},
+                          {"tracked_images", tracked},
                           {"images", r.images},
                           {"unreadable_images", r.unreadable.size()},
                           {"read_warnings", warnings.size()},  // rows the readers skipped or sorted
@@ -502,7 +556,8 @@ int main(int argc, char** argv) {
                           {"vision_gap_s", o.vision_gap_s},
                           {"vision_gaps", gaps},
                           {"frames_per_second", static_cast<double>(r.records.size()) / r.wall_s},
-                          {"track_ms", track / nrec},
+                          {"track_ms", track / nrec},  // per image read
+                          {"track_ms_per_tracked", track / std::max(tracked, 1)},
                           {"estimate_ms", estimate / std::max(published, 1)}};
       io::write_file_atomically(o.out + "/metrics.json", j.dump(2) + "\n");
       std::printf("roft_vio: against %s: ATE (SE3) rmse %.4f m, mean %.4f, median %.4f, max %.4f over %zu poses; "

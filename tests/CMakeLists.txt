@@ -254,10 +254,23 @@ if(TARGET roft_vio)
   # gates, KD-tree + F-RANSAC; docs/frontend.md sections 6, 8 and 11): 0.0037 m over these 120 frames, 0.0049
   # over all 200 (translated anchors, the default before 2026-12-24: 0.0040 / 0.0054; with the absolute gates
   # of before 0.0051 / 0.0057; the paper's tracker 0.0082 / 0.0144, KLT 0.0051 over 200).
+  # It tracks every image (120 here); with --track published (docs/frontend.md section 14) only the 60 the
+  # estimator is given: 0.0045 m over these 120 frames (every image 0.0037), Zen 5.
   add_test(NAME examples.roft_vio.raft
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames 120 --out ${_vout}_raft)
   set_tests_properties(examples.roft_vio.raft PROPERTIES PASS_REGULAR_EXPRESSION
-    "tracker raft \\(refined, anchored, drop\\), KD-tree \\+ F-RANSAC rejectors.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+    "tracker raft \\(refined, anchored, drop\\), KD-tree \\+ F-RANSAC rejectors.*120 images in .* \\(120 tracked, .*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  add_test(NAME examples.roft_vio.raft_track_published
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --track published --frames 120 --out ${_vout}_raft_published)
+  set_tests_properties(examples.roft_vio.raft_track_published PROPERTIES PASS_REGULAR_EXPRESSION
+    "120 images in .* \\(60 tracked, .*\\(60 published, 0 held.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+  # Live (--realtime): the images come at their timestamps and a stale one is dropped. RAFT tracking every
+  # image takes 65-69 ms per image on the Zen 5 (the camera gives one every 50 ms), so some are dropped:
+  # 75 of 200 there, ATE 0.0049 m as offline (the estimator takes 10 of the 20 Hz anyway).
+  add_test(NAME examples.roft_vio.realtime
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --realtime --frames 80 --out ${_vout}_realtime)
+  set_tests_properties(examples.roft_vio.realtime PROPERTIES PASS_REGULAR_EXPRESSION
+    "0 reset\\(s\\).*--realtime: [1-9][0-9]* of 80 images dropped \\(the next one had arrived\\), [34]\\.[0-9] s of stream in [0-9.]+ s.*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   # The paper's RAFT tracker (RAFT's flow alone, KD-tree rejector).
   add_test(NAME examples.roft_vio.raft_paper
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine off --rejector kdtree --frames 120 --out ${_vout}_paper)
@@ -360,6 +373,10 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --vision-gap -1")
   roft_cli_error_test(examples.roft_vio.bad_unsorted 2 "--unsorted expects error or sort, got 'yes'"
     "$<TARGET_FILE:roft_vio> --unsorted yes")
+  roft_cli_error_test(examples.roft_vio.bad_track 2 "--track expects all or published, got 'half'"
+    "$<TARGET_FILE:roft_vio> --track half")
+  roft_cli_error_test(examples.roft_vio.track_published_klt 2 "--track published: only the RAFT tracker's flow spans skipped images"
+    "$<TARGET_FILE:roft_vio> --tracker klt --track published")
   # --replay: the estimator alone on a recorded features.csv reproduces the tracked run bit for bit.
   add_test(NAME examples.roft_vio.replay
            COMMAND sh -c "rm -rf '${_vout}_rec' '${_vout}_rep' && $<TARGET_FILE:roft_vio> --tracker klt --frames 100 --features --out '${_vout}_rec' > /dev/null && $<TARGET_FILE:roft_vio> --frames 100 --replay '${_vout}_rec/features.csv' --out '${_vout}_rep' && cmp '${_vout}_rec/trajectory.csv' '${_vout}_rep/trajectory.csv' && cmp '${_vout}_rec/events.txt' '${_vout}_rep/events.txt' && echo replay identical")

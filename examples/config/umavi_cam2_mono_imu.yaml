@@ -43,6 +43,10 @@ init_max_scale_rel_std: 0.2
 # roft's key (not VINS'): the feature positions' standard deviation, px at the virtual focal length
 # 460, which weighs the reprojection residuals (VINS-Mono: 1.5, fixed in its code).
 pixel_sigma: 1.5
+# roft's key (not VINS'): 1 keeps a frame as a keyframe when dropping it would leave an IMU factor
+# longer than 10 s, the longest the estimator uses (a standstill without parallax; VINS-Mono: 0;
+# docs/estimator.md, "A standstill longer than 10 s").
+keep_imu_chain: 1
 
 # IMU
 acc_n: 0.1

@@ -220,6 +220,71 @@ TEST_CASE("sliding window: pixel_sigma weighs the reprojection residuals against
   }
 }
 
+/// The analytic trajectory until t_stop, then slowed to rest over `brake` s (time warped: tau'(t) falls
+/// from 1 to 0 as a raised cosine) and held still: a hand-held start that ends on a table.
+Sim make_standstill_sim(const SimOptions& o, double t_stop, double brake) {
+  const imu::Trajectory traj;
+  const Eigen::Vector3d g_w(0, 0, -9.81007);
+  const auto warp = [=](double t) {  // tau, tau', tau''
+    if (t <= t_stop) return Eigen::Vector3d(t, 1, 0);
+    const double u = std::min(t - t_stop, brake), w = M_PI / brake;
+    const double tau = t_stop + 0.5 * u + 0.5 / w * std::sin(w * u);
+    if (t - t_stop >= brake) return Eigen::Vector3d(tau, 0, 0);
+    return Eigen::Vector3d(tau, 0.5 * (1 + std::cos(w * u)), -0.5 * w * std::sin(w * u));
+  };
+  const auto state = [=](double t) {
+    const Eigen::Vector3d w = warp(t);
+    imu::State x = traj.at(w[0]);
+    x.t = t;
+    x.a_w = x.a_w * w[1] * w[1] + x.v_w * w[2];
+    x.v_w *= w[1];
+    x.w_b *= w[1];
+    return x;
+  };
+  return make_sim(o, state, roft::test::window::slab_points(o.seed), [=](double t) {
+    const imu::State x = state(t);
+    return imu::Reading{x.q_w_b.conjugate() * (x.a_w - g_w), x.w_b};
+  });
+}
+
+TEST_CASE("sliding window: a standstill longer than max_imu_factor_dt keeps its IMU factors with keep_imu_chain") {
+  // 8 s of motion, 1 s of braking, then 13 s still: no parallax, so every new frame replaces the
+  // second newest and the IMU since the last keyframe (t ~ 9 s) piles up in one preintegration. VINS-Mono's
+  // rule (keep_imu_chain false) drops its factor once it spans more than 10 s; keep_imu_chain makes that
+  // frame a keyframe instead, so no interval exceeds max_imu_factor_dt and every frame keeps a factor.
+  const SimOptions o{22.0, 0.5, true, 5};
+  const Sim s = make_standstill_sim(o, 8.0, 1.0);
+  for (const bool keep : {false, true}) {
+    EstimatorParams p = sim_params(s);
+    p.keep_imu_chain = keep;
+    SlidingWindow<10> est(p);
+    const RunResult r = run(est, s, identity_hook);
+    REQUIRE(r.states.size() > 300);
+    double span_max = 0;
+    int fewest_factors = 10;
+    for (std::size_t i = 0; i < r.stats.size(); ++i) {
+      span_max = std::max(span_max, r.stats[i].imu_span_max_s);
+      fewest_factors = std::min(fewest_factors, r.stats[i].imu_factors);
+    }
+    // The still part's drift: the newest position's motion over the last 10 s (truth: none).
+    const std::size_t last = r.states.size() - 1, ten_s = last - 200;  // 20 Hz
+    const double drift = (r.states[last].p_w_b - r.states[ten_s].p_w_b).norm();
+    const double true_motion = (r.truth[last].p_w_b - r.truth[ten_s].p_w_b).norm();
+    std::printf("[standstill, keep_imu_chain %d] longest IMU interval %.2f s, fewest IMU factors %d, drift over "
+                "the last 10 s still %.4f m (truth %.1e), resets %d\n",
+                keep, span_max, fewest_factors, drift, true_motion, count_events(est.events(), Event::Kind::Reset));
+    CHECK(true_motion < 1e-9);
+    CHECK(count_events(est.events(), Event::Kind::Reset) == 0);
+    if (keep) {
+      CHECK(span_max <= p.max_imu_factor_dt);
+      CHECK(fewest_factors == 10);
+    } else {
+      CHECK(span_max > p.max_imu_factor_dt);  // VINS-Mono's rule: the chain breaks
+      CHECK(fewest_factors == 9);
+    }
+  }
+}
+
 TEST_CASE("sliding window: a speed bound below the motion's speed resets, with the reason, and the run goes on") {
   const Sim s = make_analytic_sim({10.0, 0.0, false, 7});
   EstimatorParams p = sim_params(s);

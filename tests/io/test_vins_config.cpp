@@ -48,6 +48,7 @@ TEST_CASE("the committed EuRoC config: camera and extrinsic as EuRoC's sensor.ya
   CHECK(c.max_speed == 6.0);
   CHECK(c.init_max_scale_rel_std == 0.2);
   CHECK(c.pixel_sigma == 1.5);
+  CHECK(c.keep_imu_chain);  // roft's key; VinsConfig's default (a file without it) is VINS-Mono's false
   CHECK(c.max_num_iterations == 8);
   // Not VINS-Mono's 0.04 s: a wall-clock bound makes runs load-dependent (docs/estimator.md, determinism).
   CHECK(c.max_solver_time == 10.0);
@@ -110,6 +111,8 @@ TEST_CASE("bad configs are refused with the file, the field and the line") {
        "init_max_scale_rel_std' is -0.1, expected a value in [0, 1000000]"},
       {"zero pixel_sigma", replace(euroc, R"(pixel_sigma: 1.5)", "pixel_sigma: 0"),
        "pixel_sigma' is 0, expected a value in [0.01, 100]"},
+      {"keep_imu_chain not a flag", replace(euroc, R"(keep_imu_chain: 1)", "keep_imu_chain: 2"),
+       "keep_imu_chain' is a scalar ('2'), expected 0 or 1 (or true / false)"},
   };
   for (const auto& c : cases) {
     const std::string what = c.what;

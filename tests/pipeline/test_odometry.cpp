@@ -174,6 +174,69 @@ TEST_SUITE("pipeline") {
     CHECK(e2.frames.front() == 2 * kMs + 50 * kMs);
   }
 
+  TEST_CASE("odometry: track_every_image = false tracks only what the rate control publishes") {
+    // At 10 Hz over 20 Hz images: frames 0, 2, 4 tracked and published; frame 6 is tracked but has no
+    // feature (the tracker's fourth call), so it is not counted and frame 7 is tracked too (1 frame in
+    // 0.15 s since frame 4's clock: 6.7 Hz, due) and published; frame 8 (2 in 0.20 s: 10 Hz, the clock
+    // restarts), then every other. The estimator gets the same frames as when every image is tracked
+    // and the tracker had no feature at frame 6 alone; the skipped images are never looked at.
+    FakeTracker trk;
+    trk.without_features = {3};
+    FakeEstimator est;
+    pipeline::OdometryParams p;
+    p.publish_hz = 10;
+    p.track_every_image = false;
+    pipeline::Odometry odo(trk, est, p);
+    const cv::Mat img(48, 64, CV_8UC1, cv::Scalar(0));
+    std::int64_t t_imu = 0;
+    std::vector<int> tracked_frames, asked;
+    for (int k = 0; k < 20; ++k) {
+      const std::int64_t t_img = 2 * kMs + 50 * kMs * k;
+      while (t_imu <= t_img) odo.add_imu(imu_at(t_imu)), t_imu += 5 * kMs;
+      const bool tracks = odo.tracks(t_img);
+      if (tracks) asked.push_back(k);
+      odo.add_image(t_img, tracks ? img : cv::Mat());  // a skipped image need not be decoded
+    }
+    odo.add_imu(imu_at(t_imu));
+    odo.finish();
+    const std::vector<pipeline::FrameRecord> rec = odo.take_records();
+    REQUIRE(rec.size() == 20);
+    for (int k = 0; k < 20; ++k)
+      if (rec[static_cast<std::size_t>(k)].tracked) tracked_frames.push_back(k);
+    CHECK(tracked_frames == std::vector<int>{0, 2, 4, 6, 7, 8, 10, 12, 14, 16, 18});
+    CHECK(asked == tracked_frames);
+    CHECK(trk.calls == 11);
+    std::vector<std::int64_t> expect;
+    for (int k : {0, 2, 4, 7, 8, 10, 12, 14, 16, 18}) expect.push_back(2 * kMs + 50 * kMs * k);
+    CHECK(est.frames == expect);
+    CHECK_FALSE(rec[1].published);
+    CHECK(rec[1].features == 0);
+    CHECK(rec[1].track_ms == 0);
+    CHECK_FALSE(rec[6].published);  // tracked, no feature
+
+    // The same frames reach the estimator when every image is tracked (the tracker then has no
+    // feature at its seventh call, frame 6).
+    FakeTracker t2;
+    t2.without_features = {6};
+    FakeEstimator e2;
+    pipeline::Odometry o2(t2, e2, {10.0});
+    stream(o2, 20);
+    o2.finish();
+    CHECK(t2.calls == 20);
+    CHECK(e2.frames == expect);
+
+    // A tracked image must still be an image; without rate control every image is tracked.
+    FakeTracker t3;
+    FakeEstimator e3;
+    pipeline::OdometryParams p3;
+    p3.track_every_image = false;
+    pipeline::Odometry o3(t3, e3, p3);
+    CHECK(o3.tracks(10 * kMs));
+    CHECK_THROWS_WITH_AS(o3.add_image(10 * kMs, cv::Mat()), test::contains("8-bit single-channel"), Error);
+    stream(o3, 5, 20 * kMs);
+    CHECK(t3.calls == 5);
+  }
+
   TEST_CASE("odometry: a frame the IMU never passes waits, and finish() hands it on") {
     FakeTracker trk;
     FakeEstimator est;

@@ -105,6 +105,12 @@ struct EstimatorParams {
   /// follows the IMU alone and accelerates away for seconds before any jump check fires.
   double max_speed = 0;
   double max_imu_factor_dt = 10.0;    ///< s; longer preintegrations get no IMU factor
+  /// roft's addition (VINS-Mono: false): a frame the parallax test would drop (SECOND_NEW) is kept as a
+  /// keyframe when dropping it would merge the IMU on both its sides into one preintegration longer than
+  /// max_imu_factor_dt. Otherwise a camera standing still for longer than that (no parallax, no
+  /// keyframe) loses the IMU factor to its newest frame, which then floats on the vision alone
+  /// (docs/estimator.md, "Standstill").
+  bool keep_imu_chain = false;
   /// A gap in the images (roft's addition; docs/robustness.md has the measurements): when the newest
   /// frame follows the previous window frame by more than vision_gap_s (a blackout the tracker held,
   /// dropped frames), the tracks it carries across the gap are checked after the solve. If the IMU
@@ -156,6 +162,7 @@ struct EstimatorParams {
     p.max_speed = c.max_speed;
     p.alignment.max_scale_rel_std = c.init_max_scale_rel_std;
     p.pixel_sigma = c.pixel_sigma;
+    p.keep_imu_chain = c.keep_imu_chain;
     return p;
   }
 };
@@ -191,6 +198,10 @@ struct SolveStats {
   /// IMU factors after the solve: the largest and the mean squared whitened residual (r^T r over the 15
   /// components; about 15 when the noise densities describe the IMU, less with VINS-Mono's inflated ones).
   double imu_chi2_max = 0, imu_chi2_mean = 0;
+  /// The window's IMU factors in this solve, and its longest preintegration between consecutive frames, s
+  /// (with or without a factor: longer than max_imu_factor_dt means a frame without one, see keep_imu_chain).
+  int imu_factors = 0;
+  double imu_span_max_s = 0;
   /// Median depth of the solved features in their anchor cameras, m (0 when there are none): the
   /// scene's metric size as the window sees it (a scale gone wrong shows here, but not always clearly:
   /// docs/estimator.md, failure detection).
@@ -272,6 +283,9 @@ class SlidingWindow {
       return std::nullopt;
     }
     marginalize_old_ = keyframe;
+    if (!keyframe && params_.keep_imu_chain && k >= 2 && pre_[k] && pre_[k - 1] &&
+        pre_[k - 1]->sum_dt() + pre_[k]->sum_dt() > params_.max_imu_factor_dt)
+      marginalize_old_ = true;  // dropping frame k - 1 would leave no IMU factor to frame k
     if (!initialized_ && params_.init_all_frames) add_init_frame(frame, k);
 
     if (!initialized_) {
@@ -782,9 +796,13 @@ class SlidingWindow {
   /// stats_.imu_chi2_*: every IMU factor evaluated at the solved values.
   void imu_stats(const std::array<std::shared_ptr<ImuFactor>, N + 1>& imu) {
     stats_.imu_chi2_max = stats_.imu_chi2_mean = 0;
+    stats_.imu_factors = 0;
+    stats_.imu_span_max_s = 0;
     int n = 0;
     for (int k = 1; k <= N; ++k) {
+      if (pre_[k]) stats_.imu_span_max_s = std::max(stats_.imu_span_max_s, pre_[k]->sum_dt());
       if (!imu[static_cast<std::size_t>(k)]) continue;
+      ++stats_.imu_factors;
       const std::optional<double> chi2 = imu_factor_chi2(*imu[static_cast<std::size_t>(k)], k);
       if (!chi2) continue;
       stats_.imu_chi2_max = std::max(stats_.imu_chi2_max, *chi2);

@@ -45,6 +45,7 @@ struct VinsConfig {
   double max_speed = 0;             ///< m/s, roft's key (not VINS'): a faster newest state is a failure; 0 = no bound
   double init_max_scale_rel_std = 0.2;  ///< roft's key: estimator::AlignmentParams::max_scale_rel_std (0 = no check)
   double pixel_sigma = 1.5;         ///< roft's key: the feature positions' std, px at the virtual focal 460 (VINS-Mono: 1.5)
+  bool keep_imu_chain = false;      ///< roft's key: estimator::EstimatorParams::keep_imu_chain (VINS-Mono: false)
   int max_cnt = 150;
   double min_dist = 30.0;           ///< px
   double F_threshold = 1.0;         ///< px
@@ -149,6 +150,7 @@ inline VinsConfig read_vins_config(const std::string& path) {
   optional_double("max_speed", c.max_speed, 0.0, 1e4);
   optional_double("init_max_scale_rel_std", c.init_max_scale_rel_std, 0.0, 1e6);
   optional_double("pixel_sigma", c.pixel_sigma, 0.01, 100.0);
+  optional_bool("keep_imu_chain", c.keep_imu_chain);
   optional_int("max_cnt", c.max_cnt, 1, 100000);
   optional_double("min_dist", c.min_dist, 0.0, 1000.0);
   optional_double("F_threshold", c.F_threshold, 1e-6, 100.0);

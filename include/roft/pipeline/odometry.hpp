@@ -3,7 +3,9 @@
 // estimator_node, without ROS).
 //
 // Input: images and IMU samples in timestamp order, interleaved as they arrive (add_image,
-// add_imu). Every image is tracked (flow needs consecutive frames); a tracked frame with features is
+// add_imu). Every image is tracked (KLT needs consecutive frames), or with
+// OdometryParams::track_every_image = false only the images the rate control would publish (a flow
+// that handles large motion, RAFT, needs no frame in between; below); a tracked frame with features is
 // handed to the estimator at publish_hz at most (VINS-Mono's FREQ rate control, below), and only once the
 // IMU has reached its time t + td (the estimator interpolates the IMU at the frame time, so it
 // needs the first sample after it: VINS-Mono's getMeasurements waits the same way). Output: one
@@ -27,6 +29,14 @@
 // follows the target instead of averaging over the whole run). At 20 Hz and publish_hz 10 this is
 // every other frame. The first frame is published (VINS-Mono only starts its clock on it).
 // publish_hz = 0 publishes every frame.
+//
+// Tracking the published images only (track_every_image = false): the rate control decides before
+// the tracker runs (as VINS-Mono's PUB_THIS_FRAME does) and an image it would not publish is neither
+// tracked nor looked at (add_image accepts an empty image for it, so a caller that asks tracks(t_ns)
+// first need not decode it); its record says tracked = false. A tracked image without features is
+// counted by nothing, as above, so the next image is tracked. At 20 Hz and publish_hz 10 the tracker
+// sees every other image, its flow spans 0.1 s instead of 0.05 s, and it costs half as much per
+// image (docs/frontend.md section 14).
 //
 // Policies (compile time; concepts below):
 //   Tracker    frontend::FeatureFrame track(std::int64_t t_ns, const cv::Mat& gray8)
@@ -73,11 +83,14 @@ concept EstimatorPolicy = requires(E e, const E& ce, const ImuSample& s, const f
 
 struct OdometryParams {
   double publish_hz = 0;  ///< frames per second handed to the estimator (VINS-Mono FREQ; 0 = every frame)
+  /// true: every image is tracked (VINS-Mono); false: only those the rate control would publish.
+  bool track_every_image = true;
 };
 
 /// Per-frame record: what happened to each image (for timing logs and the CSV roft_vio writes).
 struct FrameRecord {
   std::int64_t t_ns = 0;
+  bool tracked = true;       ///< the tracker ran on it (false: skipped, OdometryParams::track_every_image)
   int features = 0;          ///< features the tracker emitted
   bool published = false;    ///< handed to the estimator (rate control; never a frame without features)
   bool estimated = false;    ///< the estimator returned a state for it
@@ -112,23 +125,38 @@ class Odometry {
     drain();
   }
 
-  /// An 8-bit grayscale image at t_ns (strictly after the previous image: roft::Error otherwise).
+  /// Whether add_image(t_ns, ...) would run the tracker on that image (always with
+  /// track_every_image; otherwise iff the rate control would publish it). A later image only.
+  bool tracks(std::int64_t t_ns) const { return params_.track_every_image || publish_due(t_ns); }
+
+  /// An 8-bit grayscale image at t_ns (strictly after the previous image: roft::Error otherwise). An
+  /// image that tracks(t_ns) says is skipped may be empty: it is recorded, not looked at.
   void add_image(std::int64_t t_ns, const cv::Mat& gray) {
     if (has_image_ && t_ns <= last_image_ns_) {
       throw Error("Odometry::add_image: image at " + std::to_string(t_ns) + " ns is not after the previous at " +
                   std::to_string(last_image_ns_) + " ns (timestamps must increase)");
     }
-    require(!gray.empty() && gray.type() == CV_8UC1, "Odometry::add_image: image at " + std::to_string(t_ns) +
-                                                         " ns is not a non-empty 8-bit single-channel image");
+    const bool track = tracks(t_ns);
+    if (track) {
+      require(!gray.empty() && gray.type() == CV_8UC1, "Odometry::add_image: image at " + std::to_string(t_ns) +
+                                                           " ns is not a non-empty 8-bit single-channel image");
+    }
     has_image_ = true;
     last_image_ns_ = t_ns;
     FrameRecord rec;
     rec.t_ns = t_ns;
+    rec.tracked = track;
+    if (!track) {
+      records_.push_back(rec);
+      drain();
+      return;
+    }
     const auto t0 = Clock::now();
     frontend::FeatureFrame f = tracker_.track(t_ns, gray);
     rec.track_ms = ms_since(t0);
     rec.features = static_cast<int>(f.features.size());
-    rec.published = !f.features.empty() && publish(t_ns);
+    rec.published = !f.features.empty() && publish_due(t_ns);
+    if (rec.published) count_published(t_ns);
     records_.push_back(rec);
     if (rec.published) pending_.push_back({first_record_ + records_.size() - 1, std::move(f)});
     drain();
@@ -159,23 +187,27 @@ class Odometry {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   }
 
-  bool publish(std::int64_t t_ns) {
-    if (params_.publish_hz <= 0) return true;
-    if (!has_first_pub_) {  // VINS-Mono only starts its clock here; roft also publishes this frame
+  // The rate control, in two halves: whether a frame at t_ns is due (no state change), and the
+  // count once it is published.
+  bool publish_due(std::int64_t t_ns) const {
+    if (params_.publish_hz <= 0 || !has_first_pub_) return true;  // VINS-Mono only starts its clock at the first
+    const double dt = 1e-9 * static_cast<double>(t_ns - first_pub_ns_);
+    return std::round(pub_count_ / dt) <= params_.publish_hz;
+  }
+  void count_published(std::int64_t t_ns) {
+    if (params_.publish_hz <= 0) return;
+    if (!has_first_pub_) {  // roft also publishes this first frame
       has_first_pub_ = true;
       first_pub_ns_ = t_ns;
       pub_count_ = 1;
-      return true;
+      return;
     }
-    const double dt = 1e-9 * static_cast<double>(t_ns - first_pub_ns_);
-    const double rate = pub_count_ / dt;
-    if (std::round(rate) > params_.publish_hz) return false;
+    const double rate = pub_count_ / (1e-9 * static_cast<double>(t_ns - first_pub_ns_));
     if (std::abs(rate - params_.publish_hz) < 0.01 * params_.publish_hz) {
       first_pub_ns_ = t_ns;
       pub_count_ = 0;
     }
     ++pub_count_;
-    return true;
   }
 
   void drain(bool all = false) {
