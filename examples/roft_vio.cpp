@@ -78,7 +78,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <thread>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -87,6 +86,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/cli.hpp"
@@ -172,7 +172,7 @@ struct Options {
   io::OnMalformed bad_rows = io::OnMalformed::error;
   io::OnUnsorted unsorted = io::OnUnsorted::error;
   double vision_gap_s = estimator::EstimatorParams{}.vision_gap_s;
-  std::string track = "";  // --track: all or published; "" = all (resolved after parsing)
+  bool track_published = false;  // --track published: only the images handed to the estimator are tracked
   bool realtime = false;   // --realtime: images at their timestamps, stale ones dropped
 };
 
@@ -227,7 +227,7 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
   estimator::SlidingWindow<10> est(params);
   pipeline::OdometryParams op;
   op.publish_hz = o.publish_hz >= 0 ? o.publish_hz : cfg.freq;
-  op.track_every_image = o.track != "published";
+  op.track_every_image = !o.track_published;
   std::ofstream csv;
   if (o.features) {
     fs::create_directories(o.out);
@@ -392,7 +392,7 @@ int main(int argc, char** argv) {
     else if (s == "--vision-gap")
       o.vision_gap_s = cli.number<double>(s, value(), 0.0, 3600.0, "a time in s in [0, 3600] (0: off)");
     else if (s == "--realtime") o.realtime = true;
-    else if (s == "--track") o.track = cli.choice<std::string>(s, value(), {{"all", "all"}, {"published", "published"}});
+    else if (s == "--track") o.track_published = cli.choice<bool>(s, value(), {{"all", false}, {"published", true}});
     else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
   }
@@ -401,9 +401,8 @@ int main(int argc, char** argv) {
   if (!o.replay.empty() && o.hold.given())
     cli.usage_error("--hold-contrast has no effect: --replay reads recorded tracks");
   if (!o.replay.empty()) o.tracker = "replay", o.refine.mode = "off";
-  if (o.track == "published" && o.tracker != "raft")
+  if (o.track_published && o.tracker != "raft")
     cli.usage_error("--track published: only the RAFT tracker's flow spans skipped images (KLT needs every image; --replay replays them)");
-  if (o.track.empty()) o.track = "all";
   o.hold_contrast_dn = o.hold.resolve(o.tracker == "raft");
   const examples::StopSignal stop;  // SIGINT/SIGTERM: stop reading, write everything so far
   try {
@@ -531,7 +530,7 @@ int main(int argc, char** argv) {
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},
                           {"hold_contrast_dn", o.hold_contrast_dn},
                           {"held_frames", held},
-                          {"track", o.track},
+                          {"track", o.track_published ? "published" : "all"},
                           {"realtime", o.realtime},
                           {"realtime_dropped", r.realtime_dropped},
                           {"tracked_images", tracked},
