@@ -266,11 +266,14 @@ if(TARGET roft_vio)
     "120 images in .* \\(60 tracked, .*\\(60 published, 0 held.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   # Live (--realtime): the images come at their timestamps and a stale one is dropped. RAFT tracking every
   # image takes 65-69 ms per image on the Zen 5 (the camera gives one every 50 ms), so some are dropped:
-  # 75 of 200 there, ATE 0.0049 m as offline (the estimator takes 10 of the 20 Hz anyway).
+  # 75 of 200 there, ATE 0.0049 m as offline (the estimator takes 10 of the 20 Hz anyway). Its outcome
+  # depends on the machine's load, so it runs alone (RUN_SERIAL): beside another RAFT test under ctest -j2
+  # RAFT took 700 ms per image, dropped 74 of 80 and never initialized. 120 images (6 s) leave the
+  # initialization room on a slower machine (the Xeon's 176 ms per image).
   add_test(NAME examples.roft_vio.realtime
-           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --realtime --frames 80 --out ${_vout}_realtime)
-  set_tests_properties(examples.roft_vio.realtime PROPERTIES PASS_REGULAR_EXPRESSION
-    "0 reset\\(s\\).*--realtime: [1-9][0-9]* of 80 images dropped \\(the next one had arrived\\), [34]\\.[0-9] s of stream in [0-9.]+ s.*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --realtime --frames 120 --out ${_vout}_realtime)
+  set_tests_properties(examples.roft_vio.realtime PROPERTIES RUN_SERIAL TRUE PASS_REGULAR_EXPRESSION
+    "0 reset\\(s\\).*--realtime: [1-9][0-9]* of 120 images dropped \\(the next one had arrived\\), [56]\\.[0-9] s of stream in [0-9.]+ s.*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   # The paper's RAFT tracker (RAFT's flow alone, KD-tree rejector).
   add_test(NAME examples.roft_vio.raft_paper
            COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine off --rejector kdtree --frames 120 --out ${_vout}_paper)
