@@ -10,6 +10,7 @@ option(ROFT_BUILD_EXAMPLES "Build the example programs" ${PROJECT_IS_TOP_LEVEL})
 option(ROFT_BUILD_BENCHMARKS "Build the Google Benchmark targets" ${PROJECT_IS_TOP_LEVEL})
 option(ROFT_NATIVE "Compile roft's own tests, examples and benchmarks with -march=native" ON)
 option(ROFT_SANITIZE "Build roft's own tests, examples and benchmarks with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(ROFT_FUZZ "Build the libFuzzer targets (tests/fuzz; clang only) instead of the replay tests" OFF)
 set(ROFT_TORCH_TESTS "AUTO" CACHE STRING "Tests that run Debian's PyTorch (/usr/bin/python3): ON, OFF or AUTO")
 
 include(GNUInstallDirs)
@@ -65,6 +66,13 @@ if(ROFT_BUILD_EXAMPLES)
 endif()
 if(ROFT_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(ROFT_FUZZ)  # scripts/fuzz.sh: clang, libFuzzer + ASan + UBSan
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ROFT_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++; "
+                        "got ${CMAKE_CXX_COMPILER_ID} (${CMAKE_CXX_COMPILER})")
+  endif()
+  add_subdirectory(tests/fuzz fuzz)
 endif()
 if(ROFT_BUILD_TESTS)  # last: some tests run the examples and benchmarks
   enable_testing()

@@ -14,6 +14,7 @@ PKGS=(
   doctest-dev            # unit tests
   libbenchmark-dev       # Google Benchmark
   python3-torch python3-torchvision python3-numpy python3-pil   # weights_tools (via /usr/bin/python3)
+  clang libclang-rt-14-dev libomp-dev   # scripts/fuzz.sh, test_sanitized.sh: libFuzzer, ASan/UBSan, OpenMP for clang
   libopenblas0-pthread   # PyTorch's best BLAS for bench/raft_vs_pytorch.py (else reference BLAS)
 )
 missing=()

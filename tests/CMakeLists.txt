@@ -458,3 +458,9 @@ endif()
 # (cmake --build ... --target diag_scale), run by hand (see the file's header).
 roft_test(diag_scale estimator/diag_scale.cpp)
 set_target_properties(diag_scale PROPERTIES EXCLUDE_FROM_ALL ON)
+
+# The fuzz targets' seeds and past findings, replayed once (tests/fuzz/README.md); the fuzzing
+# itself is scripts/fuzz.sh.
+if(NOT ROFT_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -127,6 +127,9 @@ TEST_SUITE("estimator") {
         REQUIRE(m.RightMultiplyByPlusJacobian(x.data(), rows, A.data(), T.data()));
         if (rows > 0) worst_exact = std::max(worst_exact, (T - A * Jp).cwiseAbs().maxCoeff());
       }
+      // As Ceres calls it for a block without residual rows: null matrices (found by UBSan, the
+      // sanitized suite's estimator.imu: a null pointer offset by the column blocks).
+      REQUIRE(m.RightMultiplyByPlusJacobian(x.data(), 0, nullptr, nullptr));
     }
     std::printf("  pose manifold: round trips %.2g, PlusJacobian %.2g, MinusJacobian %.2g (relative), exact identities %.2g\n",
                 worst_round, worst_plus_j, worst_minus_j, worst_exact);

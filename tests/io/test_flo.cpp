@@ -47,6 +47,10 @@ TEST_SUITE("io") {
     CHECK_THROWS_WITH_AS(io::read_flo(p), doctest::Contains("implausible .flo size"), Error);
     write_bytes(p, std::string("PIEH\x02\0\0\0\x02\0\0\0", 12) + std::string(8, '\0'));
     CHECK_THROWS_WITH_AS(io::read_flo(p), doctest::Contains("truncated .flo data (8 of 32 bytes for 2x2)"), Error);
+    // Found by fuzzing (tests/fuzz/regressions/flo): a header claiming 35843 x 16418 in a 20-byte file
+    // is refused before 4.7 GB are allocated for it.
+    write_bytes(p, std::string("PIEH\x03\x8c\0\0\x22\x40\0\0", 12) + std::string(8, '\0'));
+    CHECK_THROWS_WITH_AS(io::read_flo(p), doctest::Contains("truncated .flo data (8 of 4707762992 bytes for 35843x16418)"), Error);
     write_bytes(p, std::string("PIEH\x01\0\0\0\x01\0\0\0", 12) + std::string(9, '\0'));
     CHECK_THROWS_WITH_AS(io::read_flo(p), doctest::Contains("trailing bytes"), Error);
     CHECK_THROWS_WITH_AS(io::write_flo(p, Tensor(3, 2, 2)), doctest::Contains("expected [2, H, W]"), Error);

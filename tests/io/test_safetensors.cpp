@@ -76,6 +76,10 @@ TEST_SUITE("io") {
   TEST_CASE("safetensors: bad JSON") {
     CHECK(has(parse_error(make_file("{\"a\": [1, 2", 0)), "header is not valid JSON"));
     CHECK(has(parse_error(make_file("[1, 2, 3]", 0)), "must be an object"));
+    // Found by fuzzing (tests/fuzz/regressions/safetensors): a number beyond double's range makes
+    // nlohmann throw out_of_range, not parse_error; it escaped the reader.
+    CHECK(has(parse_error(make_file(R"({"a": {"dtype": "F32", "shape": [1], "data_offsets": [0, 3e777]}})", 4)),
+              "header is not valid JSON: [json.exception.out_of_range.406] number overflow parsing '3e777'"));
   }
 
   TEST_CASE("safetensors: malformed entries") {
@@ -90,6 +94,14 @@ TEST_SUITE("io") {
     CHECK(has(parse_error(make_file(R"({"a": {"dtype": "F32", "shape": [1], "data_offsets": [0, -4]}})", 4)),
               "data_offsets must be non-negative"));
     CHECK(has(parse_error(make_file(R"({"__metadata__": {"k": 1}})", 0)), "'__metadata__.k' must be a string"));
+  }
+
+  TEST_CASE("safetensors: a byte count that wraps around 2^64") {
+    // 2^61 F64 elements are 2^64 bytes: wrapped to 0, they matched an empty span [0, 0].
+    CHECK(has(parse_error(make_file(R"({"a": {"dtype": "F64", "shape": [2305843009213693952], "data_offsets": [0, 0]}})", 0)),
+              "tensor 'a': shape overflows"));
+    CHECK(has(parse_error(make_file(R"({"a": {"dtype": "F32", "shape": [2147483648, 1073741824], "data_offsets": [0, 0]}})", 0)),
+              "tensor 'a': shape overflows"));
   }
 
   TEST_CASE("safetensors: unknown dtype") {

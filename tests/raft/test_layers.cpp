@@ -60,7 +60,8 @@ TEST_SUITE("raft_layers") {
     };
     const Case cases[] = {{1, 1, 1}, {3, 3, 1}, {7, 7, 1}, {1, 5, 1}, {5, 1, 1}, {7, 7, 2}, {3, 3, 2}, {1, 1, 2}};
     for (const Case& c : cases) {
-      for (const auto& [h, w] : {std::pair{9, 13}, std::pair{16, 6}}) {
+      for (const auto& hw : {std::pair{9, 13}, std::pair{16, 6}}) {
+        const int h = hw.first, w = hw.second;  // not a structured binding: clang 14 cannot capture one (CAPTURE)
         CAPTURE(c.kh);
         CAPTURE(c.kw);
         CAPTURE(c.stride);

@@ -119,6 +119,8 @@ TEST_SUITE("sim") {
     CHECK(scenario_error(R"({"lighting": {"events": {"type": "ramp"}}})").find("lighting.events: expected an array") != std::string::npos);
     CHECK(scenario_error("{\n  \"name\": \"x\",\n  \"scene\": {\n}")
               .find("bad.json: not valid JSON: [json.exception.parse_error.101] parse error at line 4") != std::string::npos);
+    // Found by fuzzing: a number beyond double's range (nlohmann's out_of_range, not a parse_error).
+    CHECK(scenario_error(R"({"imu": {"rate_hz": 1e999}})").find("bad.json: not valid JSON: [json.exception.out_of_range.406] number overflow") != std::string::npos);
     CHECK(scenario_error("[1, 2]").find("bad.json: the document: expected a JSON object") != std::string::npos);
     CHECK(test::error_of([] { read_scenario("/nonexistent/s.json"); }).find("/nonexistent/s.json: cannot open the scenario file") != std::string::npos);
     // Comments are allowed (a scenario is a text file for people).

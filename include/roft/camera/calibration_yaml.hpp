@@ -56,7 +56,8 @@ struct Node {
   bool quoted = false; ///< Scalar: written in quotes (so a string, never a number)
   std::string tag;     ///< e.g. "!!opencv-matrix", empty if none
   std::vector<Node> items;                          ///< Sequence
-  std::vector<std::pair<std::string, Node>> fields; ///< Map, in file order
+  struct Field;                                     ///< {key, value}: defined below (needs Node complete)
+  std::vector<Field> fields;                        ///< Map, in file order
   std::string name;    ///< dotted path from the root ("cam0.T_cam_imu[2]"), for messages
   int line = 0;        ///< 1-based line where the node starts
 
@@ -65,11 +66,7 @@ struct Node {
   bool is_sequence() const { return kind == Kind::Sequence; }
   bool is_map() const { return kind == Kind::Map; }
   /// The value of `key` in a map, nullptr if absent (or if this is not a map).
-  const Node* find(std::string_view key) const {
-    for (const auto& [k, v] : fields)
-      if (k == key) return &v;
-    return nullptr;
-  }
+  const Node* find(std::string_view key) const;
   /// "a scalar ('abc')", "a sequence of 3", "a map", "empty": for messages.
   std::string describe() const {
     switch (kind) {
@@ -81,6 +78,19 @@ struct Node {
     return "?";
   }
 };
+
+/// One entry of a map. (Not std::pair<std::string, Node>: instantiating the pair inside Node's own
+/// definition needs Node complete, which clang with libstdc++ refuses.)
+struct Node::Field {
+  std::string key;
+  Node value;
+};
+
+inline const Node* Node::find(std::string_view key) const {
+  for (const auto& [k, v] : fields)
+    if (k == key) return &v;
+  return nullptr;
+}
 
 namespace detail {
 
@@ -277,7 +287,7 @@ class Parser {
       if (pos_ < lines_.size() && lines_[pos_].indent > ind)
         fail_line(lines_[pos_], "unexpected indentation after '" + child +
                                     "' (multi-line plain scalars are not supported)");
-      n.fields.emplace_back(std::move(key), std::move(value));
+      n.fields.push_back(Node::Field{std::move(key), std::move(value)});
     }
     return n;
   }
@@ -415,7 +425,7 @@ class Parser {
         ++i;
         if (n.find(key)) fail_at(line, "duplicate key '" + join(name, key) + "'");
         Node v = parse_flow(s, i, join(name, key), line, true);
-        n.fields.emplace_back(key, std::move(v));
+        n.fields.push_back(Node::Field{key, std::move(v)});
         skip_blanks(s, i);
         if (i < s.size() && s[i] == ',') {
           ++i;

@@ -74,6 +74,9 @@ class PoseManifold final : public ceres::Manifold {
   /// tangent_matrix = ambient_matrix * PlusJacobian(x), without forming the 7x6 matrix's zeros.
   bool RightMultiplyByPlusJacobian(const double* x, const int num_rows, const double* ambient_matrix,
                                    double* tangent_matrix) const override {
+    // Ceres calls this with num_rows 0 and null matrices (a parameter block without residual rows):
+    // nothing to do, and the column blocks of a null map would offset a null pointer (UBSan).
+    if (num_rows == 0) return true;
     using Ambient = Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>;
     using Tangent = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
     const Eigen::Map<const Ambient> A(ambient_matrix, num_rows, 7);

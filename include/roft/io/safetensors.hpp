@@ -155,6 +155,8 @@ class SafetensorsFile {
     } catch (const nlohmann::json::parse_error& e) {
       throw Error(origin_ + ": header is not valid JSON (byte " + std::to_string(e.byte) + " of the header): " +
                   e.what());
+    } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double's range (found by fuzzing)
+      throw Error(origin_ + ": header is not valid JSON: " + e.what());
     }
     require(j.is_object(), origin_ + ": header JSON must be an object of tensor entries");
     const std::size_t data_begin = 8 + static_cast<std::size_t>(n);
@@ -199,6 +201,8 @@ class SafetensorsFile {
       require(end <= buffer_size, where + ": data_offsets [" + std::to_string(begin) + ", " +
                                       std::to_string(end) + "] out of range (data buffer is " +
                                       std::to_string(buffer_size) + " bytes)");
+      // numel <= 2^62 above; the byte count must not wrap either (2^61 F64 elements would be 0 bytes).
+      require(numel <= (uint64_t{1} << 62) / dtype_size(t.dtype), where + ": shape overflows");
       const uint64_t expected = numel * dtype_size(t.dtype);
       require(end - begin == expected, where + ": data_offsets span " + std::to_string(end - begin) +
                                            " bytes, expected " + std::to_string(expected) + " for " + dt +

@@ -92,7 +92,7 @@ class AllPairsCorr {
     }
     for (int l = 1; l < levels_; ++l) {
       const int pw = dims_[l - 1].second;
-      const auto [h, w] = dims_[l];
+      const int h = dims_[l].first, w = dims_[l].second;  // not a structured binding: clang 14 cannot capture one in the OpenMP region
       pyramid_[l].ensure(static_cast<int>(n), h, w);
       const Tensor& src = pyramid_[l - 1];
       Tensor& dst = pyramid_[l];

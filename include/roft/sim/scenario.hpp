@@ -336,7 +336,7 @@ inline Scenario read_scenario(const std::string& path) {
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(ss.str(), nullptr, true, /*ignore_comments=*/true);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for a number beyond double
     throw Error(path + ": not valid JSON: " + e.what());
   }
   return parse_scenario(doc, path);
