@@ -22,15 +22,14 @@
 namespace roft::fuzz {
 
 /// Writes `data` to `<tmp>/roft_fuzz_<pid><suffix>` and returns that path (aborts if it cannot:
-/// a harness failure, not a finding of the reader).
+/// a harness failure, not a finding of the reader). A target passes one suffix: the path is made on
+/// the first call, and the file removed at exit.
 inline std::string write_input(const std::uint8_t* data, std::size_t size, const std::string& suffix) {
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("roft_fuzz_" + std::to_string(::getpid()) + suffix)).string();
-  static std::string last;  // the file this process writes, removed at exit
-  static const bool registered = (std::atexit([] { if (!last.empty()) std::remove(last.c_str()); }), true);
-  (void)registered;
-  if (!last.empty() && last != path) std::remove(last.c_str());
-  last = path;
+  static const std::string path =
+      (std::filesystem::temp_directory_path() / ("roft_fuzz_" + std::to_string(::getpid()) + suffix)).string();
+  // Registered after path is built, so it runs before path's destructor.
+  static const int remove_at_exit = std::atexit([] { std::remove(path.c_str()); });
+  (void)remove_at_exit;
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (f == nullptr) std::abort();
   if (size > 0 && std::fwrite(data, 1, size, f) != size) std::abort();

@@ -33,8 +33,8 @@ inline Tensor read_flo(const std::string& path) {
   require(magic == kFloMagic, path + ": bad .flo magic (expected 202021.25, 'PIEH')");
   require(w > 0 && h > 0 && w < (1 << 16) && h < (1 << 16),
           path + ": implausible .flo size " + std::to_string(w) + "x" + std::to_string(h));
-  // The file's size is checked before the data are allocated: a corrupt header may claim up to
-  // 64K x 64K (32 GiB) of flow in a 20-byte file.
+  // The file's size is checked against the header before the data are allocated: a corrupt header
+  // may claim up to 64K x 64K (32 GiB) of flow in a 20-byte file.
   const std::streamoff data_begin = f.tellg();
   f.seekg(0, std::ios::end);
   const std::streamoff available = f.tellg() - data_begin;
@@ -43,14 +43,10 @@ inline Tensor read_flo(const std::string& path) {
   require(available >= 0 && static_cast<std::uint64_t>(available) >= needed,
           path + ": truncated .flo data (" + std::to_string(available) + " of " + std::to_string(needed) +
               " bytes for " + std::to_string(w) + "x" + std::to_string(h) + ")");
+  require(static_cast<std::uint64_t>(available) == needed, path + ": trailing bytes after the .flo data");
   std::vector<float> uv(static_cast<std::size_t>(w) * h * 2);
-  f.read(reinterpret_cast<char*>(uv.data()), static_cast<std::streamsize>(uv.size() * sizeof(float)));
-  require(static_cast<std::size_t>(f.gcount()) == uv.size() * sizeof(float),
-          path + ": truncated .flo data (" + std::to_string(f.gcount()) + " of " +
-              std::to_string(uv.size() * sizeof(float)) + " bytes for " + std::to_string(w) + "x" +
-              std::to_string(h) + ")");
-  f.peek();
-  require(f.eof(), path + ": trailing bytes after the .flo data");
+  f.read(reinterpret_cast<char*>(uv.data()), static_cast<std::streamsize>(needed));
+  require(static_cast<std::uint64_t>(f.gcount()) == needed, path + ": read error in the .flo data");
   Tensor t(2, h, w);
   for (std::size_t i = 0; i < static_cast<std::size_t>(w) * h; ++i) {
     t.channel(0)[i] = uv[2 * i];
