@@ -18,7 +18,7 @@ def src(*p):
     return os.path.join(ROOT, *p)
 
 
-def head(path, lines, skip_after=1):
+def head(path, lines):
     """The first `lines` lines of a text file (header included)."""
     with open(path, "rb") as f:
         return b"".join(f.readlines()[:lines])
