@@ -35,9 +35,12 @@ target_link_libraries(roft INTERFACE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_j
 
 # Flags for roft's own binaries (users choose their own). GCC 12 reports false
 # -Wmaybe-uninitialized warnings inside its AVX-512 intrinsics when inlining Eigen 3.4 kernels,
-# and false -Wrestrict warnings on std::string concatenation (GCC bug 105329).
+# and false -Wrestrict warnings on std::string concatenation (GCC bug 105329); clang has neither
+# warning (and warns about the unknown options), so they are given to GCC only.
+set(ROFT_GCC_ONLY_WARNINGS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized;-Wno-restrict>")
 add_library(roft_build_flags INTERFACE)
-target_compile_options(roft_build_flags INTERFACE -Wall -Wextra -Wno-maybe-uninitialized -Wno-restrict $<$<BOOL:${ROFT_NATIVE}>:-march=native>)
+target_compile_options(roft_build_flags INTERFACE -Wall -Wextra ${ROFT_GCC_ONLY_WARNINGS} $<$<BOOL:${ROFT_NATIVE}>:-march=native>)
+# ROFT_SANITIZE: GCC or clang (scripts/test_sanitized.sh uses Debian's clang 14 at -O1, cheaper to build).
 if(ROFT_SANITIZE)  # every finding is fatal (-fno-sanitize-recover), so a test with one fails
   set(_roft_san -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_compile_options(roft_build_flags INTERFACE ${_roft_san})

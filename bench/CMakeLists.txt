@@ -29,3 +29,9 @@ target_compile_definitions(bench_frontend PRIVATE ROFT_DATA_DIR="${PROJECT_SOURC
 
 add_executable(refine_gates refine_gates.cpp)
 target_link_libraries(refine_gates PRIVATE roft::roft roft_build_flags)
+
+# The soak (docs/robustness.md section 6): a long generated stream through pipeline::Odometry, memory and
+# drift per minute. Run by hand (30 minutes); ctest runs a 15-second smoke of it.
+add_executable(soak soak.cpp)
+target_link_libraries(soak PRIVATE roft::roft roft_build_flags)
+target_compile_definitions(soak PRIVATE ROFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -6,7 +6,7 @@
 //            [--refine-smooth S] [--refine-noise on|off] [--refine-window H] [--refine-inside F] [--refine-max-drop F] [--refine-max-flat N] [--refine-veto-anchor keep|renew]
 //            [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features] [--reanchor depth|point]
 //            [--init-frames window|all] [--replay FEATURES_CSV] [--bad-rows error|skip] [--unsorted error|sort]
-//            [--vision-gap S] [--track all|published] [--realtime]
+//            [--vision-gap S] [--track all|published] [--realtime] [--realtime-speed F]
 //
 // Defaults: the bundled real EuRoC MH_01 excerpt (tests/data/euroc/MH_01_10s: 10 s of hand-held
 // excitation at 20 Hz), examples/config/euroc_mono_imu.yaml, the RAFT tracker (RAFT-small at scale
@@ -17,7 +17,9 @@
 // --publish-hz: frames per second handed to the estimator (default: the config's `freq`; 0: all).
 // --track published: RAFT tracks only the images handed to the estimator (pipeline::OdometryParams::
 // track_every_image; docs/frontend.md section 14). --realtime: the images come at their timestamps and a
-// stale one (its successor has arrived) is dropped, counted in metrics.json's realtime_dropped.
+// stale one (its successor has arrived) is dropped, counted in metrics.json's realtime_dropped;
+// --realtime-speed F plays that clock F times as fast (0.2: a camera five times slower, or this machine five
+// times faster; the sanitized test build uses it).
 // --refine on|drop: RAFT's points refined on the full-resolution images (flow::RefinedFlow, roft's
 // addition to the paper's tracker); anchor: also aligned against each track's first patch, so that
 // the frame-to-frame errors do not accumulate (flow::AnchoredFlow); anchor-drop (the default): a
@@ -119,7 +121,7 @@ const char* kUsage =
     "                [--rejector kdtree|fransac|both] [--hold-contrast DN] [--features]\n"
     "                [--reanchor depth|point] [--init-frames window|all] [--replay FEATURES_CSV]\n"
     "                [--bad-rows error|skip] [--unsorted error|sort] [--vision-gap S]\n"
-    "                [--track all|published] [--realtime]\n"
+    "                [--track all|published] [--realtime] [--realtime-speed F]\n"
     "  --dataset DIR     EuRoC/ASL folder (DIR/mav0/cam0, imu0; ground truth optional)\n"
     "                    default: the bundled EuRoC MH_01 excerpt (" ROFT_DEFAULT_DATASET ")\n"
     "  --config FILE     VINS-Mono / VINS-Fusion YAML (default " ROFT_DEFAULT_CONFIG ")\n"
@@ -152,7 +154,9 @@ const char* kUsage =
     "  --realtime        live: images are given at their timestamps (the first at the start), and an image\n"
     "                    whose successor has already arrived when it would be read is dropped, as a camera\n"
     "                    driver's one-image queue drops it (counted; the IMU is never dropped). Results then\n"
-    "                    depend on the machine and its load; without it (offline) every image is processed\n";
+    "                    depend on the machine and its load; without it (offline) every image is processed\n"
+    "  --realtime-speed F with --realtime: the stream's clock runs F times as fast (default 1; 0.2 gives each\n"
+    "                    image five times as long, as a five times faster machine would have)\n";
 
 struct Options {
   std::string dataset = ROFT_DEFAULT_DATASET, config = ROFT_DEFAULT_CONFIG, tracker = "raft", out = "roft_vio_out";
@@ -174,6 +178,7 @@ struct Options {
   double vision_gap_s = estimator::EstimatorParams{}.vision_gap_s;
   bool track_published = false;  // --track published: only the images handed to the estimator are tracked
   bool realtime = false;   // --realtime: images at their timestamps, stale ones dropped
+  double realtime_speed = 1;  // --realtime-speed: the stream's clock runs this many times as fast
 };
 
 /// The tracker, with each frame's feature message optionally appended to a CSV (roft_track's format).
@@ -259,7 +264,8 @@ Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfi
     while (imu < ds.imu.size() && ds.imu[imu].t_ns <= e.t_ns) odo.add_imu(ds.imu[imu++]);
     if (o.realtime) {  // the stream's clock: image k arrives at (t_k - t_0) after the start
       const auto arrival = [&](int i) {
-        return t0 + std::chrono::nanoseconds(images[static_cast<std::size_t>(i)].t_ns - images[0].t_ns);
+        return t0 + std::chrono::nanoseconds(std::llround(
+                        static_cast<double>(images[static_cast<std::size_t>(i)].t_ns - images[0].t_ns) / o.realtime_speed));
       };
       if (std::chrono::steady_clock::now() < arrival(k)) std::this_thread::sleep_until(arrival(k));
       if (k + 1 < n && std::chrono::steady_clock::now() >= arrival(k + 1)) {  // stale: the next one is here
@@ -392,6 +398,8 @@ int main(int argc, char** argv) {
     else if (s == "--vision-gap")
       o.vision_gap_s = cli.number<double>(s, value(), 0.0, 3600.0, "a time in s in [0, 3600] (0: off)");
     else if (s == "--realtime") o.realtime = true;
+    else if (s == "--realtime-speed")
+      o.realtime_speed = cli.number<double>(s, value(), 0.001, 1000.0, "a speed factor in [0.001, 1000]");
     else if (s == "--track") o.track_published = cli.choice<bool>(s, value(), {{"all", false}, {"published", true}});
     else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
@@ -401,6 +409,7 @@ int main(int argc, char** argv) {
   if (!o.replay.empty() && o.hold.given())
     cli.usage_error("--hold-contrast has no effect: --replay reads recorded tracks");
   if (!o.replay.empty()) o.tracker = "replay", o.refine.mode = "off";
+  if (o.realtime_speed != 1 && !o.realtime) cli.usage_error("--realtime-speed has no effect without --realtime");
   if (o.track_published && o.tracker != "raft")
     cli.usage_error("--track published: only the RAFT tracker's flow spans skipped images (KLT needs every image; --replay replays them)");
   o.hold_contrast_dn = o.hold.resolve(o.tracker == "raft");
@@ -495,8 +504,9 @@ int main(int argc, char** argv) {
       const double span = r.images > 1 ? 1e-9 * static_cast<double>(ds.cameras[0].images[static_cast<std::size_t>(r.images - 1)].t_ns -
                                                                         ds.cameras[0].images[0].t_ns)
                                        : 0.0;
-      std::printf("roft_vio: --realtime: %d of %d images dropped (the next one had arrived), %.1f s of stream in %.1f s\n",
-                  r.realtime_dropped, r.images, span, r.wall_s);
+      std::printf("roft_vio: --realtime: %d of %d images dropped (the next one had arrived), %.1f s of stream in %.1f s%s\n",
+                  r.realtime_dropped, r.images, span, r.wall_s,
+                  o.realtime_speed == 1 ? "" : (" (its clock at " + eval::format_number(o.realtime_speed) + "x)").c_str());
     }
     std::printf("roft_vio: wrote %s/{trajectory.tum, trajectory.csv, frames.csv, events.txt}\n", o.out.c_str());
     if (r.states.empty()) {
@@ -532,6 +542,7 @@ int main(int argc, char** argv) {
                           {"held_frames", held},
                           {"track", o.track_published ? "published" : "all"},
                           {"realtime", o.realtime},
+                          {"realtime_speed", o.realtime_speed},
                           {"realtime_dropped", r.realtime_dropped},
                           {"tracked_images", tracked},
                           {"images", r.images},

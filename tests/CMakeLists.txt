@@ -47,7 +47,7 @@ add_test(NAME raft.video COMMAND test_raft --test-suite=raft_video)
 # The same RAFT suites built for AVX2 (no AVX-512): the portable im2col + Eigen GEMM kernels.
 add_executable(test_raft_portable raft/test_raft_small.cpp raft/test_layers.cpp $<TARGET_OBJECTS:roft_test_main>)
 target_link_libraries(test_raft_portable PRIVATE roft::roft doctest::doctest)
-target_compile_options(test_raft_portable PRIVATE -march=x86-64-v3 -Wno-maybe-uninitialized -Wno-restrict)
+target_compile_options(test_raft_portable PRIVATE -march=x86-64-v3 ${ROFT_GCC_ONLY_WARNINGS})
 if(ROFT_SANITIZE)
   target_compile_options(test_raft_portable PRIVATE ${_roft_san})
   target_link_options(test_raft_portable PRIVATE ${_roft_san})
@@ -203,6 +203,20 @@ if(TARGET estimator_real)
     PASS_REGULAR_EXPRESSION "ATE \\(SE3\\) 0\\.0[0-2][0-9]* m .*Sim3 scale 0\\.9[5-9]|ATE \\(SE3\\) 0\\.0[0-2][0-9]* m .*Sim3 scale 1\\.0[0-4]")
 endif()
 
+# The soak's driver (bench/soak.cpp; its 30-minute runs are made by hand, docs/robustness.md section 6): 6 s of
+# stream over a 3 s closed loop with KLT, so that it renders the lap, initializes, reports the memory at the
+# given minutes and the ATE; then its refusal of a loop that holds no whole number of frames.
+if(TARGET soak)
+  set(_soak ${CMAKE_CURRENT_BINARY_DIR}/soak_smoke)
+  add_test(NAME bench.soak.smoke
+           COMMAND sh -c "rm -rf '${_soak}' && $<TARGET_FILE:soak> --minutes 0.1 --lap-s 3 --report 0.05,0.1 --out '${_soak}' && test $(wc -l < '${_soak}/soak.csv') -eq 3")
+  set_tests_properties(bench.soak.smoke PROPERTIES FAIL_REGULAR_EXPRESSION "InitGoogleLogging|Linear solver failure"
+    PASS_REGULAR_EXPRESSION
+    "rendered the 60 frames of the lap.* 0\\.05 min of stream in .*RSS [0-9.]+ MB, peak [0-9.]+ MB.* 0\\.10 min of stream.*0 reset\\(s\\).*ATE over the whole run \\(SE\\(3\\)-aligned\\): RMSE 0\\.0[0-4][0-9]* m")
+  roft_cli_error_test(bench.soak.bad_lap 1 "--lap-s 3.010000 must hold a whole number of camera and IMU periods"
+    "$<TARGET_FILE:soak> --lap-s 3.01 --out '${_soak}_bad'")
+endif()
+
 # The benchmark binaries run (a few of their fastest cases; timings are not checked).
 if(TARGET bench_estimator)
   add_test(NAME bench.estimator.smoke COMMAND bench_estimator --benchmark_min_time=0.01)
@@ -256,34 +270,49 @@ if(TARGET roft_vio)
   # of before 0.0051 / 0.0057; the paper's tracker 0.0082 / 0.0144, KLT 0.0051 over 200).
   # It tracks every image (120 here); with --track published (docs/frontend.md section 14) only the 60 the
   # estimator is given: 0.0045 m over these 120 frames (every image 0.0037), Zen 5.
+  # The sanitized build (ROFT_SANITIZE: scripts/test_sanitized.sh) runs RAFT 6x slower per core: its
+  # RAFT runs of roft_vio take the first 50 images (the estimator initializes at image 20), the same checks.
+  if(ROFT_SANITIZE)
+    set(_raft_n 50)
+  else()
+    set(_raft_n 120)
+  endif()
+  math(EXPR _raft_half "${_raft_n} / 2")
   add_test(NAME examples.roft_vio.raft
-           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames 120 --out ${_vout}_raft)
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --frames ${_raft_n} --out ${_vout}_raft)
   set_tests_properties(examples.roft_vio.raft PROPERTIES PASS_REGULAR_EXPRESSION
-    "tracker raft \\(refined, anchored, drop\\), KD-tree \\+ F-RANSAC rejectors.*120 images in .* \\(120 tracked, .*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+    "tracker raft \\(refined, anchored, drop\\), KD-tree \\+ F-RANSAC rejectors.*${_raft_n} images in .* \\(${_raft_n} tracked, .*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   add_test(NAME examples.roft_vio.raft_track_published
-           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --track published --frames 120 --out ${_vout}_raft_published)
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --track published --frames ${_raft_n} --out ${_vout}_raft_published)
   set_tests_properties(examples.roft_vio.raft_track_published PROPERTIES PASS_REGULAR_EXPRESSION
-    "120 images in .* \\(60 tracked, .*\\(60 published, 0 held.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
+    "${_raft_n} images in .* \\(${_raft_half} tracked, .*\\(${_raft_half} published, 0 held.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   # Live (--realtime): the images come at their timestamps and a stale one is dropped. RAFT tracking every
   # image takes 65-69 ms per image on the Zen 5 (the camera gives one every 50 ms), so some are dropped:
   # 75 of 200 there, ATE 0.0049 m as offline (the estimator takes 10 of the 20 Hz anyway). Its outcome
   # depends on the machine's load, so it runs alone (RUN_SERIAL): beside another RAFT test under ctest -j2
   # RAFT took 700 ms per image, dropped 74 of 80 and never initialized. 120 images (6 s) leave the
   # initialization room on a slower machine (the Xeon's 176 ms per image).
+  # The sanitized build: KLT (RAFT there takes 2 s per image on one core) with the stream's clock at 0.2x, so
+  # that it too drops some images.
+  if(ROFT_SANITIZE)
+    set(_rt_args --tracker klt --realtime-speed 0.2)
+  else()
+    set(_rt_args --tracker raft)
+  endif()
   add_test(NAME examples.roft_vio.realtime
-           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --realtime --frames 120 --out ${_vout}_realtime)
+           COMMAND $<TARGET_FILE:roft_vio> ${_rt_args} --realtime --frames 120 --out ${_vout}_realtime)
   set_tests_properties(examples.roft_vio.realtime PROPERTIES RUN_SERIAL TRUE PASS_REGULAR_EXPRESSION
     "0 reset\\(s\\).*--realtime: [1-9][0-9]* of 120 images dropped \\(the next one had arrived\\), [56]\\.[0-9] s of stream in [0-9.]+ s.*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   # The paper's RAFT tracker (RAFT's flow alone, KD-tree rejector).
   add_test(NAME examples.roft_vio.raft_paper
-           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine off --rejector kdtree --frames 120 --out ${_vout}_paper)
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine off --rejector kdtree --frames ${_raft_n} --out ${_vout}_paper)
   set_tests_properties(examples.roft_vio.raft_paper PROPERTIES PASS_REGULAR_EXPRESSION
     "tracker raft, KD-tree rejector.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   # The anchored refinement without drop, KD-tree alone: 0.0065 m over these 120 frames with affine anchors
   # (2026-12-24; 0.0051 with translated ones, 2026-12-21, noise-relative gates); with the absolute gates and
   # translated anchors over all 200 frames 0.0083 m (RAFT alone 0.0144, RefinedFlow 0.0096, KLT 0.0050; docs/frontend.md).
   add_test(NAME examples.roft_vio.refine_anchor
-           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine anchor --rejector kdtree --frames 120 --out ${_vout}_anchor)
+           COMMAND $<TARGET_FILE:roft_vio> --tracker raft --refine anchor --rejector kdtree --frames ${_raft_n} --out ${_vout}_anchor)
   set_tests_properties(examples.roft_vio.refine_anchor PROPERTIES PASS_REGULAR_EXPRESSION
     "tracker raft \\(refined, anchored\\), KD-tree rejector.*0 reset\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[01][0-9][0-9] m")
   # What a user reads: no glog preamble, no Ceres warnings for the initialization's expected failed
@@ -294,12 +323,20 @@ if(TARGET roft_vio)
   # frames (docs/frontend.md section 10), the estimator bridges them on the IMU, no reset: 0.0049 m over
   # 200 frames on the Zen 5 (every frame tracked, --hold-contrast 0: 0.0491 m); KLT with the hold 0.0046
   # m, without it (VINS-Mono) a reset at 6.0 s ("only 0 features tracked") and 0.1233 m.
+  # The sanitized build: the blackout at images 40-59 and RAFT over the first 80.
   set(_bo ${CMAKE_CURRENT_BINARY_DIR}/roft_vio_blackout)
+  if(ROFT_SANITIZE)
+    set(_bo_from 40)
+    set(_bo_raft_n 80)
+  else()
+    set(_bo_from 100)
+    set(_bo_raft_n 160)
+  endif()
   add_test(NAME examples.roft_vio.blackout_data
-           COMMAND ${ROFT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_faults.py ${_mh01} ${_bo}_data blackout 100 20)
+           COMMAND ${ROFT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_faults.py ${_mh01} ${_bo}_data blackout ${_bo_from} 20)
   set_tests_properties(examples.roft_vio.blackout_data PROPERTIES FIXTURES_SETUP roft_vio_blackout)
   add_test(NAME examples.roft_vio.blackout
-           COMMAND $<TARGET_FILE:roft_vio> --dataset ${_bo}_data --tracker raft --frames 160 --out ${_bo}_raft)
+           COMMAND $<TARGET_FILE:roft_vio> --dataset ${_bo}_data --tracker raft --frames ${_bo_raft_n} --out ${_bo}_raft)
   add_test(NAME examples.roft_vio.blackout_klt
            COMMAND $<TARGET_FILE:roft_vio> --dataset ${_bo}_data --tracker klt --hold-contrast 2 --out ${_bo}_klt)
   set_tests_properties(examples.roft_vio.blackout examples.roft_vio.blackout_klt PROPERTIES
@@ -335,10 +372,16 @@ if(TARGET roft_vio)
   # an unreadable image 0.0049; a duplicated image row 0.0051; image rows out of order, sorted 0.0051; a 0.5 s
   # IMU gap 0.0059; 10 NaN IMU samples skipped 0.0050; the IMU clipped to +-7 m/s^2, +-0.2 rad/s for 1 s
   # (271 values) 0.0307; IMU rows out of order, sorted 0.0051; a duplicated IMU row 0.0051.
+  # The sanitized build runs each over the first 140 images (the faults are at image 100 or 5 s).
   set(_fo ${CMAKE_CURRENT_BINARY_DIR}/roft_vio_fault)
+  if(ROFT_SANITIZE)
+    set(_fault_frames "--frames 140")
+  else()
+    set(_fault_frames "")
+  endif()
   function(roft_fault_test name fault args regex)
     add_test(NAME examples.roft_vio.fault_${name}
-             COMMAND sh -c "${ROFT_PYTHON} '${CMAKE_CURRENT_SOURCE_DIR}/make_faults.py' '${_mh01}' '${_fo}_${name}_data' ${fault} && $<TARGET_FILE:roft_vio> --dataset '${_fo}_${name}_data' ${args} --out '${_fo}_${name}' 2>&1; echo rc=$?")
+             COMMAND sh -c "${ROFT_PYTHON} '${CMAKE_CURRENT_SOURCE_DIR}/make_faults.py' '${_mh01}' '${_fo}_${name}_data' ${fault} && $<TARGET_FILE:roft_vio> --dataset '${_fo}_${name}_data' ${_fault_frames} ${args} --out '${_fo}_${name}' 2>&1; echo rc=$?")
     set_tests_properties(examples.roft_vio.fault_${name} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}")
   endfunction()
   # ATE bounds: the clean runs score 0.005, the faults' worst 0.0307; a slower machine's solver-time cutoff
@@ -350,7 +393,15 @@ if(TARGET roft_vio)
   # RAFT's tracks across the 2 s blackout: with the translated anchors (before 2026-12-24) the IMU contradicted
   # them (a vision gap event, restarted: 0.0157); with the affine anchors they agree with it and are kept
   # (0.0110, Zen 5). Either outcome is the check working; what must hold is no reset and a bounded ATE.
-  roft_fault_test(blackout_2s "blackout 100 40" "--tracker raft"
+  # (The sanitized build: the 2 s from image 40, RAFT over the first 110 images.)
+  if(ROFT_SANITIZE)
+    set(_bo2 "blackout 40 40")
+    set(_bo2_args "--tracker raft --frames 110")
+  else()
+    set(_bo2 "blackout 100 40")
+    set(_bo2_args "--tracker raft")
+  endif()
+  roft_fault_test(blackout_2s "${_bo2}" "${_bo2_args}"
     "40 held, 0 unreadable.*, 0 reset\\(s\\), 0 dropped frame\\(s\\), [01] vision gap\\(s\\).*ATE \\(SE3\\) rmse 0\\.0[0-4][0-9][0-9] m.*rc=0")
   roft_fault_test(image_corrupt "image-corrupt 100" "--tracker klt"
     "1403636589763555584.png: cannot decode the image \\(corrupt or not an image file\\); frame skipped.*1 unreadable.*${_ok}")
@@ -378,6 +429,10 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --unsorted yes")
   roft_cli_error_test(examples.roft_vio.bad_track 2 "--track expects all or published, got 'half'"
     "$<TARGET_FILE:roft_vio> --track half")
+  roft_cli_error_test(examples.roft_vio.bad_realtime_speed 2 "--realtime-speed expects a speed factor in \\[0.001, 1000\\], got '0'"
+    "$<TARGET_FILE:roft_vio> --realtime --realtime-speed 0")
+  roft_cli_error_test(examples.roft_vio.realtime_speed_alone 2 "--realtime-speed has no effect without --realtime"
+    "$<TARGET_FILE:roft_vio> --realtime-speed 0.5")
   roft_cli_error_test(examples.roft_vio.track_published_klt 2 "--track published: only the RAFT tracker's flow spans skipped images"
     "$<TARGET_FILE:roft_vio> --tracker klt --track published")
   # --replay: the estimator alone on a recorded features.csv reproduces the tracked run bit for bit.
@@ -463,4 +518,16 @@ set_target_properties(diag_scale PROPERTIES EXCLUDE_FROM_ALL ON)
 # itself is scripts/fuzz.sh.
 if(NOT ROFT_FUZZ)
   add_subdirectory(fuzz)
+endif()
+
+# The sanitized build's run (scripts/test_sanitized.sh) gives each test one OpenMP thread, two tests at a
+# time (clang's OpenMP spins 200 ms at each barrier: two 2-thread tests on 2 cores ran 20x slower); the
+# RAFT suites keep two threads, so the sanitizers see the kernels' parallel paths (a thread's own slice
+# of a buffer) as well.
+if(ROFT_SANITIZE)
+  set(_raft_suites raft.layers raft.video raft.small)
+  if(_torch)
+    list(APPEND _raft_suites raft.large)
+  endif()
+  set_tests_properties(${_raft_suites} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;KMP_BLOCKTIME=0")
 endif()

@@ -16,7 +16,24 @@
 #include "roft/core/tensor.hpp"
 #include "roft/io/safetensors.hpp"
 
+// Whether this binary was built with AddressSanitizer (ROFT_SANITIZE=ON: scripts/test_sanitized.sh). The
+// sanitized build runs 5-14x slower, so the heaviest cases then run fewer seeds or frames; each
+// case still runs with its assertions unchanged (docs/robustness.md section 4 lists what is shortened).
+#if defined(__SANITIZE_ADDRESS__)  // GCC
+#define ROFT_TEST_SANITIZED 1
+#elif defined(__has_feature)  // clang
+#if __has_feature(address_sanitizer)
+#define ROFT_TEST_SANITIZED 1
+#endif
+#endif
+#ifndef ROFT_TEST_SANITIZED
+#define ROFT_TEST_SANITIZED 0
+#endif
+
 namespace roft::test {
+
+/// True in the sanitized build (see ROFT_TEST_SANITIZED above).
+inline constexpr bool kSanitized = ROFT_TEST_SANITIZED != 0;
 
 /// tests/data in the source tree (committed inputs and PyTorch references).
 inline std::string data_dir() { return ROFT_TEST_DATA_DIR; }

@@ -448,10 +448,14 @@ Mh05 make_mh05_sim(double duration, unsigned seed, double pixel_noise = 1.0) {
 // meets the target; VINS-Mono's KeepDepth, the default because it is the better one with real
 // trackers' errors (docs/estimator.md), measured 0.053/0.149/0.136/0.101/0.132/0.109 m on seeds 21-26
 // and is held to the guard it had before (0.2 m).
+//
+// Sanitized build (roft::test::kSanitized, 10x slower): seed 21 over the first 30 s, the same bounds.
 TEST_CASE("sliding window: 60 s of EuRoC MH_05's motion, 1 px features, EuRoC IMU noise") {
   using Reanchor = FeatureManagerOptions::Reanchor;
-  for (const unsigned seed : {21u, 22u}) {
-    const Mh05 m = make_mh05_sim(60.0, seed);
+  const std::vector<unsigned> seeds = roft::test::kSanitized ? std::vector<unsigned>{21u} : std::vector<unsigned>{21u, 22u};
+  const double duration_s = roft::test::kSanitized ? 30.0 : 60.0;
+  for (const unsigned seed : seeds) {
+    const Mh05 m = make_mh05_sim(duration_s, seed);
     const Sim& s = m.sim;
     for (const Reanchor rule : {Reanchor::KeepPoint, Reanchor::KeepDepth}) {
       const bool keep_point = rule == Reanchor::KeepPoint;
@@ -461,7 +465,7 @@ TEST_CASE("sliding window: 60 s of EuRoC MH_05's motion, 1 px features, EuRoC IM
       p.features.reanchor = rule;
       SlidingWindow<10> est(p);
       const RunResult r = run(est, s, identity_hook);
-      const Metrics mt = evaluate(est, s, r, ("MH_05 60 s, seed " + std::to_string(seed) +
+      const Metrics mt = evaluate(est, s, r, ("MH_05 " + std::to_string(static_cast<int>(duration_s)) + " s, seed " + std::to_string(seed) +
                                               (keep_point ? ", KeepPoint" : ", KeepDepth")).c_str());
       CHECK(mt.init_time >= 0);
       CHECK(mt.init_time < 5.0);

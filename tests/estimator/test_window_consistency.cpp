@@ -19,6 +19,7 @@
 #include <memory>
 #include <vector>
 
+#include "../test_support.hpp"
 #include "window_run.hpp"
 #include "window_sim.hpp"
 
@@ -340,7 +341,9 @@ void window_from_sim(const RunResult& r, Eigen::Matrix3d& R_w_s, Eigen::Vector3d
 // than without the prior; 50 iterations per solve instead of 8 do not bring it closer (measured).
 TEST_CASE("marginalization: the prior is PSD and the marginalized window agrees with the full batch") {
   double sum_marg = 0, sum_nomarg = 0, sum_batch_truth = 0, worst_all = 1;
-  for (const unsigned seed : {3u, 5u}) {
+  // Sanitized build (10x slower): seed 3 alone, the same bounds.
+  const std::vector<unsigned> seeds = roft::test::kSanitized ? std::vector<unsigned>{3u} : std::vector<unsigned>{3u, 5u};
+  for (const unsigned seed : seeds) {
     CAPTURE(seed);
     const Sim s = make_analytic_sim({6.0, 1.0, true, seed});
     EstimatorParams pm = sim_params(s);
@@ -485,6 +488,13 @@ TdRun td_run() {
   SlidingWindow<kN> ee(pe), ek(pk);
   out.est = run(ee, s, shift, kImuLead);
   out.given = run(ek, s, shift, kImuLead);
+  for (const auto* w : {&ee, &ek}) {  // what happened, should a run come out short
+    std::printf("[td] %s: %zu states;", w == &ee ? "td estimated" : "true td given", (w == &ee ? out.est : out.given).states.size());
+    for (const auto& e : w->events())
+      if (e.kind != Event::Kind::FrameDropped)
+        std::printf(" %.2f s %s;", 1e-9 * static_cast<double>(e.t_ns - s.frames.front().timestamp_ns), e.what.c_str());
+    std::printf("\n");
+  }
   REQUIRE(out.est.states.size() > 100);
   REQUIRE(out.given.states.size() > 100);
   CHECK(count_events(ee.events(), Event::Kind::Reset) == 0);

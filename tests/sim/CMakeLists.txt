@@ -59,9 +59,14 @@ endif()
 if(TARGET roft_simulate)
   foreach(_uv umavi_dark umavi_textureless umavi_sunover)
     add_test(NAME examples.roft_simulate.${_uv}
-             COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/${_uv}' && $<TARGET_FILE:roft_simulate> --scenario '${PROJECT_SOURCE_DIR}/examples/scenarios/${_uv}.json' --random 1 --closed-loop --duration 0.2 --out '${CMAKE_CURRENT_BINARY_DIR}/${_uv}' && grep -q 'resolution: \\[752, 480\\]' '${CMAKE_CURRENT_BINARY_DIR}/${_uv}/mav0/cam0/sensor.yaml'")
+             COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/${_uv}' && $<TARGET_FILE:roft_simulate> --scenario '${PROJECT_SOURCE_DIR}/examples/scenarios/${_uv}.json' --random 1 --duration 0.2 --out '${CMAKE_CURRENT_BINARY_DIR}/${_uv}' && grep -q 'resolution: \\[752, 480\\]' '${CMAKE_CURRENT_BINARY_DIR}/${_uv}/mav0/cam0/sensor.yaml'")
     set_tests_properties(examples.roft_simulate.${_uv} PROPERTIES PASS_REGULAR_EXPRESSION "4 frames, 41 IMU samples")
   endforeach()
+  # A closed loop too short for one cycle of its motion (24 knots) is refused (it used to come out open).
+  add_test(NAME examples.roft_simulate.short_closed_loop
+           COMMAND sh -c "$<TARGET_FILE:roft_simulate> --preset normal --random 1 --closed-loop --duration 0.2 --out '${CMAKE_CURRENT_BINARY_DIR}/short_loop'; echo rc=$?")
+  set_tests_properties(examples.roft_simulate.short_closed_loop PROPERTIES PASS_REGULAR_EXPRESSION
+    "a closed loop needs duration_s >= 24 knot_dt_s \\(2\\.400000 s\\), got 0\\.200000 s.*rc=1")
 endif()
 
 # roft_relight (issue 19): a variant of a committed real sequence, and its errors.

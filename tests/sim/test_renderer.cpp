@@ -77,7 +77,22 @@ TEST_SUITE("sim") {
     CHECK(up.t == doctest::Approx(s.hi.z() - o.z()));
     const Hit down = s.intersect(o, -Eigen::Vector3d::UnitZ());
     CHECK(down.t <= o.z() - s.lo.z() + 1e-12);
-    const Box& b = s.boxes.front();
+    // A box with no other box within 0.5 m above its top's centre (the layout is random, and rounding, e.g.
+    // gcc's FMA contraction against clang's, moves it: with clang the first box had another above it).
+    const Box* top_free = nullptr;
+    for (const Box& cand : s.boxes) {
+      const Eigen::Vector3d cc = 0.5 * (cand.lo + cand.hi);
+      bool covered = false;
+      for (const Box& other : s.boxes)
+        covered = covered || (&other != &cand && cc.x() >= other.lo.x() && cc.x() <= other.hi.x() && cc.y() >= other.lo.y() &&
+                              cc.y() <= other.hi.y() && other.hi.z() >= cand.hi.z() && other.lo.z() <= cand.hi.z() + 0.5);
+      if (!covered) {
+        top_free = &cand;
+        break;
+      }
+    }
+    REQUIRE(top_free != nullptr);
+    const Box& b = *top_free;
     const Eigen::Vector3d c = 0.5 * (b.lo + b.hi);
     const Eigen::Vector3d o2(c.x(), c.y(), b.hi.z() + 0.5);
     const Hit top = s.intersect(o2, -Eigen::Vector3d::UnitZ());
@@ -161,6 +176,18 @@ TEST_SUITE("sim") {
     CHECK(cv::norm(a.radiance, one.radiance, cv::NORM_INF) == 0);
     const RenderedFrame c = r.render(scene, tr, {}, 1.0, 1.0, 8);
     CHECK(cv::norm(a.image, c.image, cv::NORM_INF) > 0);  // other noise
+    // expose(): a rendered radiance gives the image of any frame index, the same as render() gives.
+    CHECK(cv::norm(r.expose(a.radiance, 7), a.image, cv::NORM_INF) == 0);
+    CHECK(cv::norm(r.expose(a.radiance, 8), c.image, cv::NORM_INF) == 0);  // same pose and light as c
+    {
+      RenderParams quiet = rp;
+      quiet.noise = false;
+      const Renderer<Camera> q(calib.camera, T_b_c, quiet);
+      cv::Mat rounded;
+      a.radiance.convertTo(rounded, CV_8UC1);  // round and saturate
+      CHECK(cv::norm(q.expose(a.radiance, 7), rounded, cv::NORM_INF) <= 1);  // ties may round either way
+      CHECK_THROWS_WITH(q.expose(cv::Mat(4, 4, CV_8UC1), 0), doctest::Contains("expected a non-empty CV_32FC1 radiance"));
+    }
     // Depth: the centre ray of a pixel, scaled by its depth, lands on a surface.
     const Eigen::Isometry3d T_w_c = tr.at(1.0).T_w_b * T_b_c;
     double worst = 0;

@@ -152,6 +152,13 @@ TEST_SUITE("sim") {
     CHECK(rot_dist(s.T_w_b.linear(), e.T_w_b.linear()) < 1e-9);
     CHECK((s.v_w - e.v_w).norm() < 1e-9);
     CHECK((s.w_b - e.w_b).norm() < 1e-9);
+    CHECK((s.a_w - e.a_w).norm() < 1e-6);  // and so the IMU: a loop played lap after lap (bench/soak.cpp) is smooth
+    // Short loops: the speed's tempo is an integer number of cycles within the knot bound (a 3 s loop has room for
+    // one), and a loop too short for one cycle is an error (it used to come out open).
+    const Trajectory short_loop = Trajectory::random(lively(3.0, true), 7);
+    CHECK((short_loop.at(0.0).T_w_b.translation() - short_loop.at(short_loop.t_end()).T_w_b.translation()).norm() < 1e-9);
+    CHECK((short_loop.at(0.0).v_w - short_loop.at(short_loop.t_end()).v_w).norm() < 1e-9);
+    CHECK_THROWS_WITH(Trajectory::random(lively(2.0, true), 7), doctest::Contains("a closed loop needs duration_s >= 24 knot_dt_s"));
     const PoseDerivatives mid = loop.at(loop.t_end() / 2.3);
     CHECK((mid.T_w_b.translation() - s.T_w_b.translation()).norm() > 1e-3);
     // The camera looks horizontally (body z, EuRoC cam0's optical axis) and body x is up on average.

@@ -709,13 +709,17 @@ class SlidingWindow {
     }
 
     // Write back: unit quaternions; without a prior the gauge (yaw and position of frame 0) is free:
-    // keep frame 0's yaw and position (VINS-Mono's double2vector).
+    // keep frame 0's yaw and position (VINS-Mono's double2vector). The yaw kept is frame 0's turn about
+    // gravity: the twist about W's z of dq = q0_before q0_after^-1 (swing-twist: dq = swing * twist, the
+    // swing about a horizontal axis), 2 atan2(dq_z, dq_w). (VINS-Mono differences the Euler yaws,
+    // atan2(R(1,0), R(0,0)) of each, the heading of body x: with EuRoC's IMU mount, body x up, that heading
+    // is the direction of the tilt, and a tilt change e of the solve turned the window by e / sin(tilt);
+    // a 30-minute run drifted 170 deg in yaw by 7 minutes with it, docs/robustness.md section 6.)
     for (int k = 0; k <= N; ++k) Eigen::Map<Eigen::Quaterniond>(pose_[k] + 3).normalize();
     mq(ex_ + 3).normalize();
     {
-      const Eigen::Matrix3d Rb = q0_before.toRotationMatrix();
-      const Eigen::Matrix3d Ra = Eigen::Map<const Eigen::Quaterniond>(pose_[0] + 3).toRotationMatrix();
-      const double dyaw = std::atan2(Rb(1, 0), Rb(0, 0)) - std::atan2(Ra(1, 0), Ra(0, 0));
+      const Eigen::Quaterniond dq = q0_before * Eigen::Map<const Eigen::Quaterniond>(pose_[0] + 3).conjugate();
+      const double dyaw = 2.0 * std::atan2(dq.z(), dq.w());
       const Eigen::Quaterniond rot(Eigen::AngleAxisd(dyaw, Eigen::Vector3d::UnitZ()));
       const Eigen::Vector3d p0_after = Eigen::Map<const Eigen::Vector3d>(pose_[0]);
       for (int k = 0; k <= N; ++k) {

@@ -157,18 +157,34 @@ class Renderer {
           if (h.valid()) dp[u] = static_cast<float>(h.t * r[2]);
         }
       }
-      unsigned char* img = out.image.ptr<unsigned char>(v);
-      Rng rng(p_.seed * 0x9E3779B97F4A7C15ull ^ (frame_index * 0xBF58476D1CE4E5B9ull + static_cast<std::uint64_t>(v) * 0x94D049BB133111EBull));
-      for (int u = 0; u < W; ++u) {
-        double x = rad[u];
-        if (p_.noise) x += std::sqrt(p_.read_noise_dn * p_.read_noise_dn + p_.shot_noise_dn * std::max(x, 0.0)) * rng.normal();
-        img[u] = static_cast<unsigned char>(std::clamp(std::lround(x), 0L, 255L));
-      }
+      expose_row(rad, out.image.ptr<unsigned char>(v), W, v, frame_index);
     }
     return out;
   }
 
+  /// The 8-bit image of a noise-free radiance (CV_32FC1 [DN], e.g. RenderedFrame::radiance): the noise of
+  /// frame frame_index (when noise is on), rounding and clamping, as render() does; so a frame rendered
+  /// once gives the images of any number of frame indices, each with its own noise (bench/soak.cpp).
+  cv::Mat expose(const cv::Mat& radiance, std::uint64_t frame_index) const {
+    require(radiance.type() == CV_32FC1 && !radiance.empty(), "Renderer::expose: expected a non-empty CV_32FC1 radiance");
+    cv::Mat image(radiance.rows, radiance.cols, CV_8UC1);
+#pragma omp parallel for schedule(static)
+    for (int v = 0; v < radiance.rows; ++v)
+      expose_row(radiance.ptr<float>(v), image.ptr<unsigned char>(v), radiance.cols, v, frame_index);
+    return image;
+  }
+
  private:
+  // Row v of frame frame_index: noise drawn from Rng(hash(seed, frame_index, v)), rounded, clamped.
+  void expose_row(const float* rad, unsigned char* img, int W, int v, std::uint64_t frame_index) const {
+    Rng rng(p_.seed * 0x9E3779B97F4A7C15ull ^ (frame_index * 0xBF58476D1CE4E5B9ull + static_cast<std::uint64_t>(v) * 0x94D049BB133111EBull));
+    for (int u = 0; u < W; ++u) {
+      double x = rad[u];
+      if (p_.noise) x += std::sqrt(p_.read_noise_dn * p_.read_noise_dn + p_.shot_noise_dn * std::max(x, 0.0)) * rng.normal();
+      img[u] = static_cast<unsigned char>(std::clamp(std::lround(x), 0L, 255L));
+    }
+  }
+
   /// ρ · illumination + emission along one ray (0 if it hits nothing).
   static double shade(const Scene& scene, const LightState& L, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
                       double foot) {

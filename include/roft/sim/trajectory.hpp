@@ -335,8 +335,14 @@ inline Trajectory Trajectory::random(const RandomParams& rp, std::uint64_t seed,
   double vmax, wmax;
   peaks(build(1.0, 1.0, 1.0), vmax, wmax);
   double tempo = rp.max_speed_mps / std::max(vmax, 1e-12);
-  if (rp.closed_loop) tempo = std::max(1.0, std::round(tempo));
-  tempo = std::min(tempo, T / (4.0 * H * dt));  // keep the highest harmonic above 4 knots per cycle
+  const double max_tempo = T / (4.0 * H * dt);  // keep the highest harmonic above 4 knots per cycle
+  if (rp.closed_loop) {  // an integer number of cycles over T, within the bound
+    require(max_tempo >= 1.0, "Trajectory::random: a closed loop needs duration_s >= " + std::to_string(4 * H) +
+                                  " knot_dt_s (" + std::to_string(4 * H * dt) + " s), got " + std::to_string(T) + " s");
+    tempo = std::min(std::max(1.0, std::round(tempo)), std::floor(max_tempo));
+  } else {
+    tempo = std::min(tempo, max_tempo);
+  }
   double pos_gain = 1.0, ang_gain = 1.0;
   SE3Spline s = build(tempo, pos_gain, ang_gain);
   peaks(s, vmax, wmax);
