@@ -232,7 +232,8 @@ add_test(NAME estimator.vision COMMAND test_estimator_vision)
 roft_test(test_estimator_init estimator/test_initial_sfm.cpp estimator/test_initial_alignment.cpp)
 add_test(NAME estimator.init COMMAND test_estimator_init)
 # --- estimator: IMU (include/roft/estimator) ---
-roft_test(test_estimator_imu estimator/test_imu_preintegration.cpp estimator/test_imu_factor.cpp estimator/test_pose_manifold.cpp)
+roft_test(test_estimator_imu estimator/test_imu_preintegration.cpp estimator/test_imu_factor.cpp estimator/test_pose_manifold.cpp
+          estimator/test_gauge.cpp)
 add_test(NAME estimator.imu COMMAND test_estimator_imu)
 # --- estimator: sliding window ---
 roft_test(test_estimator_window estimator/test_sliding_window.cpp)

@@ -62,6 +62,7 @@
 #include "roft/core/measurements.hpp"
 #include "roft/core/so3.hpp"
 #include "roft/estimator/feature_manager.hpp"
+#include "roft/estimator/gauge.hpp"
 #include "roft/estimator/imu_factor.hpp"
 #include "roft/estimator/imu_noise.hpp"
 #include "roft/estimator/imu_preintegration.hpp"
@@ -710,16 +711,13 @@ class SlidingWindow {
 
     // Write back: unit quaternions; without a prior the gauge (yaw and position of frame 0) is free:
     // keep frame 0's yaw and position (VINS-Mono's double2vector). The yaw kept is frame 0's turn about
-    // gravity: the twist about W's z of dq = q0_before q0_after^-1 (swing-twist: dq = swing * twist, the
-    // swing about a horizontal axis), 2 atan2(dq_z, dq_w). (VINS-Mono differences the Euler yaws,
-    // atan2(R(1,0), R(0,0)) of each, the heading of body x: with EuRoC's IMU mount, body x up, that heading
-    // is the direction of the tilt, and a tilt change e of the solve turned the window by e / sin(tilt);
-    // a 30-minute run drifted 170 deg in yaw by 7 minutes with it, docs/robustness.md section 6.)
+    // gravity (estimator/gauge.hpp; VINS-Mono differences Euler yaws, which with EuRoC's body-x-up IMU
+    // turned the window with every tilt change: a 30-minute run drifted 170 deg in yaw by 7 minutes,
+    // docs/robustness.md section 6).
     for (int k = 0; k <= N; ++k) Eigen::Map<Eigen::Quaterniond>(pose_[k] + 3).normalize();
     mq(ex_ + 3).normalize();
     {
-      const Eigen::Quaterniond dq = q0_before * Eigen::Map<const Eigen::Quaterniond>(pose_[0] + 3).conjugate();
-      const double dyaw = 2.0 * std::atan2(dq.z(), dq.w());
+      const double dyaw = turn_about_gravity(q0_before, Eigen::Map<const Eigen::Quaterniond>(pose_[0] + 3));
       const Eigen::Quaterniond rot(Eigen::AngleAxisd(dyaw, Eigen::Vector3d::UnitZ()));
       const Eigen::Vector3d p0_after = Eigen::Map<const Eigen::Vector3d>(pose_[0]);
       for (int k = 0; k <= N; ++k) {
