@@ -34,7 +34,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -155,6 +154,7 @@ class LapImu {
  public:
   LapImu(const sim::Trajectory& lap, sim::ImuSynthParams p, std::int64_t lap_ns, std::uint64_t seed)
       : lap_(lap), p_(std::move(p)), lap_ns_(lap_ns), seed_(seed) {
+    last_.ba = p_.ba0, last_.bg = p_.bg0;
     next_lap();
   }
   /// The next sample of the stream.
@@ -162,36 +162,30 @@ class LapImu {
     if (i_ == samples_.size()) next_lap();
     return samples_[i_];
   }
-  void pop() {
-    last_ba_ = truth_ba_[i_], last_bg_ = truth_bg_[i_];
-    ++i_;
-  }
+  void pop() { last_ = truth_[i_++]; }
   /// The true biases of the last sample popped.
-  const Eigen::Vector3d& last_ba() const { return last_ba_; }
-  const Eigen::Vector3d& last_bg() const { return last_bg_; }
+  const Eigen::Vector3d& last_ba() const { return last_.ba; }
+  const Eigen::Vector3d& last_bg() const { return last_.bg; }
 
  private:
+  struct Biases {
+    Eigen::Vector3d ba, bg;
+  };
   void next_lap() {
     sim::ImuSynthParams p = p_;
     p.seed = seed_ * 1000003ull + static_cast<std::uint64_t>(lap_index_);
     p.t_begin_s = 0;
     p.t_end_s = lap_.t_end();
-    p.ba0 = ba_, p.bg0 = bg_;
+    if (!truth_.empty()) p.ba0 = truth_.back().ba, p.bg0 = truth_.back().bg;  // the walk goes on
     sim::ImuSequence s = sim::synthesize_imu(lap_, p);
     samples_.clear();
-    truth_ba_.clear();
-    truth_bg_.clear();
+    truth_.clear();
     const std::int64_t offset = lap_index_ * lap_ns_;
-    for (std::size_t j = 0; j < s.samples.size(); ++j) {
-      if (s.samples[j].t_ns - lap_.t0_ns() >= lap_ns_) {  // the loop's end is the next lap's start
-        break;
-      }
-      ImuSample x = s.samples[j];
-      x.t_ns += offset;
-      samples_.push_back(x);
-      ba_ = s.truth[j].ba, bg_ = s.truth[j].bg;
-      truth_ba_.push_back(ba_);
-      truth_bg_.push_back(bg_);
+    for (std::size_t j = 0; j < s.samples.size() && s.samples[j].t_ns - lap_.t0_ns() < lap_ns_; ++j) {
+      // (the loop's end, t = lap_ns, is the next lap's start)
+      samples_.push_back(s.samples[j]);
+      samples_.back().t_ns += offset;
+      truth_.push_back({s.truth[j].ba, s.truth[j].bg});
     }
     require(!samples_.empty(), "soak: a lap without IMU samples");
     i_ = 0;
@@ -202,9 +196,9 @@ class LapImu {
   std::int64_t lap_ns_;
   std::uint64_t seed_;
   std::int64_t lap_index_ = 0;
-  Eigen::Vector3d ba_ = p_.ba0, bg_ = p_.bg0, last_ba_ = p_.ba0, last_bg_ = p_.bg0;
   std::vector<ImuSample> samples_;
-  std::vector<Eigen::Vector3d> truth_ba_, truth_bg_;
+  std::vector<Biases> truth_;  // per sample: its true biases
+  Biases last_;                // the last sample popped's (before any: the initial biases)
   std::size_t i_ = 0;
 };
 
@@ -285,6 +279,8 @@ int run(Tracker& tracker, const Options& o, const io::VinsConfig& cfg, const sim
               static_cast<unsigned long long>(o.seed));
   std::fflush(stdout);
   const long per_minute = std::lround(60.0 * rate);
+  std::vector<long> report_frames;  // the frame count at each --report minute
+  for (const double m : o.report) report_frames.push_back(std::lround(m * 60.0 * rate));
   std::int64_t t_last = t0;
   for (long g = 0; g < total; ++g) {
     const long lap_of = g / per_lap;
@@ -298,23 +294,23 @@ int run(Tracker& tracker, const Options& o, const io::VinsConfig& cfg, const sim
     cache.get(k, radiance);
     odo.add_image(t_ns, renderer.expose(radiance, static_cast<std::uint64_t>(g)));
     take();
-    const bool report_due = next_report < o.report.size() && g + 1 >= std::lround(o.report[next_report] * 60.0 * rate);
+    const bool report_due = next_report < report_frames.size() && g + 1 >= report_frames[next_report];
     if ((g + 1) % per_minute == 0 || g + 1 == total || report_due) {
       const double stream_min = static_cast<double>(g + 1) / (60.0 * rate);
       const double rss = status_mb("VmRSS"), hwm = status_mb("VmHWM");
       resets_seen = count_resets();
       const double dm = median(minute.drift_m), dd = median(minute.drift_deg);
+      const double track_ms = minute.track_ms / std::max(minute.tracked, 1);
+      const double estimate_ms = minute.estimate_ms / std::max(minute.published, 1);
       char row[320];
       std::snprintf(row, sizeof row, "%.3f,%.1f,%ld,%zu,%d,%.1f,%.1f,%.2f,%.2f,%.4f,%.3f,%.4f,%.5f\n", stream_min, wall(), g + 1,
-                    poses, resets_seen, rss, hwm, minute.track_ms / std::max(minute.tracked, 1),
-                    minute.estimate_ms / std::max(minute.published, 1), dm, dd, minute.ba_err, minute.bg_err);
+                    poses, resets_seen, rss, hwm, track_ms, estimate_ms, dm, dd, minute.ba_err, minute.bg_err);
       csv << row;
       csv.flush();
-      while (next_report < o.report.size() && g + 1 >= std::lround(o.report[next_report] * 60.0 * rate)) {
+      while (next_report < report_frames.size() && g + 1 >= report_frames[next_report]) {
         std::printf("soak: %6.2f min of stream in %6.1f s: RSS %.1f MB, peak %.1f MB; %zu poses, %d reset(s); "
                     "tracking %.1f ms, estimator %.1f ms per published frame; drift from the reference lap %.3f m, %.2f deg\n",
-                    stream_min, wall(), rss, hwm, poses, resets_seen, minute.track_ms / std::max(minute.tracked, 1),
-                    minute.estimate_ms / std::max(minute.published, 1), dm, dd);
+                    stream_min, wall(), rss, hwm, poses, resets_seen, track_ms, estimate_ms, dm, dd);
         std::fflush(stdout);
         reports.push_back({{"stream_min", o.report[next_report]}, {"wall_s", wall()}, {"rss_mb", rss},
                            {"peak_rss_mb", hwm}, {"poses", poses}, {"resets", resets_seen}, {"drift_m", dm},
@@ -379,13 +375,11 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(a + " expects a value");
+      if (i + 1 >= argc) cli.usage_error(a + " needs a value");
       return argv[++i];
     };
-    if (a == "--tracker") {
-      o.tracker = value();
-      if (o.tracker != "klt" && o.tracker != "raft") cli.usage_error("--tracker expects klt or raft, got '" + o.tracker + "'");
-    } else if (a == "--minutes") o.minutes = cli.number<double>(a, value(), 0.01, 1e4, "minutes in [0.01, 10000]");
+    if (a == "--tracker") o.tracker = cli.choice<std::string>(a, value(), {{"klt", "klt"}, {"raft", "raft"}});
+    else if (a == "--minutes") o.minutes = cli.number<double>(a, value(), 0.01, 1e4, "minutes in [0.01, 10000]");
     else if (a == "--lap-s") o.lap_s = cli.number<double>(a, value(), 1, 3600, "seconds in [1, 3600]");
     else if (a == "--scenario") o.scenario = value();
     else if (a == "--seed") o.seed = static_cast<std::uint64_t>(cli.number<double>(a, value(), 0, 1e15, "an integer >= 0"));
