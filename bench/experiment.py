@@ -85,6 +85,36 @@ LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracke
           "raft-similarity": "RAFT (roft), similarity anchors", "raft-border": "RAFT (roft), border patches", "raft-vetokeep": "RAFT (roft), veto keeps anchors",
           "raft-published": "RAFT (roft), published images only", "klt": "KLT"}
 
+# What each tracker is, for the report's header (only the trackers of a run are described).
+DESCRIPTIONS = {
+    "raft": "`roft_vio --tracker raft`, the default: RAFT (paper) with `flow::AnchoredFlow` (sub-pixel alignment "
+            "frame to frame and against each track's first patch, affine-warped where an F test says the warp fits "
+            "it better; a point neither accepts is lost; gates relative to each frame's estimated noise; tracks lost "
+            "after 3 flat frames; frames with less than 2 DN of contrast above the noise held) and the KD-tree then "
+            "fundamental-matrix RANSAC rejectors (`docs/frontend.md` sections 6-14)",
+    "raft-nohold": "the default with every frame tracked (`--hold-contrast 0`)",
+    "raft-flatkept": "the default with flat tracks kept (`--refine-max-flat -1`, `--hold-contrast 0`)",
+    "raft-abs": "the default before 2026-12-21 (`--refine-noise off`: the alignments' NCC and convergence gates in "
+                "absolute units)",
+    "raft-paper": "RAFT-small at input scale 0.5, 6 iterations, warm start, KD-tree motion rejector (the paper's "
+                  "Algorithm 1; `--refine off --rejector kdtree --hold-contrast 0`)",
+    "raft-refined": "RAFT (paper) with `flow::RefinedFlow` (sub-pixel photometric refinement with gain/offset; "
+                    "absolute gates)",
+    "raft-smooth": "the absolute-gates tracker with `--refine-smooth 1` (both images Gaussian-smoothed, sigma 1 px, "
+                   "before the alignments)",
+    "raft-21": "the default with `--refine-window 10` (KLT's window size for the alignments)",
+    "raft-translation": "the default before 2026-12-24 (`--refine-warp translation`: the first patch only moved)",
+    "raft-affine-always": "the default's affine anchors updated in every frame (`--refine-warp-f 0`: no F test)",
+    "raft-similarity": "the default with similarity-warped anchors (`--refine-warp similarity`)",
+    "raft-border": "the default with `--refine-inside 0.5` (near the border the part of a patch inside the image is "
+                   "aligned, if at least half; the default aligns whole patches only)",
+    "raft-vetokeep": "the default with the veto's kept points keeping their anchors (`--refine-veto-anchor keep`)",
+    "raft-published": "the default tracking only the images handed to the estimator (`--track published`: 10 of "
+                      "20 Hz, the flow spanning the skipped image; its tracker statistics are over frames 0.1 s apart)",
+    "klt": "VINS-Mono's front end with VINS-Mono's parameters (CLAHE, 21x21 pyramidal LK, fundamental-matrix RANSAC)",
+}
+assert set(DESCRIPTIONS) == set(TRACKERS) == set(LABELS), "every tracker needs a label and a description"
+
 
 def sh(cmd, log):
     with open(log, "w") as f:
@@ -398,6 +428,84 @@ def fmt(v, spec):
     return "—" if v is None else format(v, spec)
 
 
+# The seeds the default tracker's settings were chosen on (docs/frontend.md: each choice on seed-1 runs);
+# seeds 2 and 3 were never used for a choice: the report counts them apart.
+TUNING_SEEDS = {1}
+
+
+def head_to_head(csv_rows, a, b, presets):
+    """(seed, sequence, preset, a_wins, ate_a, ate_b) for every run of tracker a with a run of b on the same
+    sequence: a wins when its ATE is <= b's, or b failed (never initialized) and a did not."""
+    by = {(s, q, p, t): r for s, q, p, t, r in csv_rows}
+    out = []
+    for (s, q, p, t), r in sorted(by.items()):
+        if t != a or p not in presets or (s, q, p, b) not in by:
+            continue
+        o = by[(s, q, p, b)]
+        ea = None if r["failed"] else r.get("ate_rmse")
+        eb = None if o["failed"] else o.get("ate_rmse")
+        out.append((s, q, p, ea is not None and (eb is None or ea <= eb), ea, eb))
+    return out
+
+
+def goals_section(args, csv_rows, per_preset):
+    """Issue 19's goals 1 and 4 counted from the runs (the same rows as runs.csv), or [] without raft and klt."""
+    if "raft" not in args.trackers or "klt" not in args.trackers:
+        return []
+    harsh = [p for p in args.presets if p != "textureless"]
+    L = ["## The default RAFT tracker against KLT, counted from `runs.csv`\n"]
+    L.append(f"Seed{'s' if len(TUNING_SEEDS) > 1 else ''} {', '.join(map(str, sorted(TUNING_SEEDS)))}: the "
+             "sequences the default's settings were chosen on; the other seeds are held out (never used for a "
+             "choice). A run wins when its ATE RMSE is <= the other's, or the other never initialized.\n")
+    for a in [t for t in args.trackers if t != "klt"]:
+        h = head_to_head(csv_rows, a, "klt", harsh)
+        if not h:
+            continue
+        held = [x for x in h if x[0] not in TUNING_SEEDS]
+        per = ", ".join(f"{p} {sum(x[3] for x in h if x[2] == p)} of {sum(1 for x in h if x[2] == p)}" for p in harsh)
+        L.append(f"- **{LABELS[a]}**: ATE <= KLT's on **{sum(x[3] for x in h)} of {len(h)}** non-textureless runs "
+                 f"({per}); held out: **{sum(x[3] for x in held)} of {len(held)}**.")
+    h = head_to_head(csv_rows, "raft", "klt", harsh)
+    lost = [x for x in h if not x[3]]
+    if lost:
+        L.append("- Runs where " + LABELS["raft"] + " is behind KLT (ATE RMSE, m): " + "; ".join(
+            f"{q[:5]} {p} s{s} {fmt(ea, '.4f') if ea is not None else 'failed'} against {fmt(eb, '.4f')}"
+            for s, q, p, _, ea, eb in lost) + ".")
+    for p in [q for q in ("lighting", "dark") if q in harsh]:
+        cmp = []
+        for q in args.sequences:
+            ma = mean([x[4] for x in h if x[1] == q and x[2] == p])
+            mb = mean([x[5] for x in h if x[1] == q and x[2] == p])
+            if ma is not None and mb is not None:
+                cmp.append((q, ma, mb))
+        if cmp:
+            L.append(f"- {p}, the trajectories' mean ATE: better than KLT's on **{sum(ma < mb for _, ma, mb in cmp)} of "
+                     f"{len(cmp)}** (" + "; ".join(f"{q[:5]} {ma:.4f} against {mb:.4f}" for q, ma, mb in cmp) + ").")
+    if "textureless" in args.presets:
+        for t in ("raft", "klt"):
+            rs = [r for _, _, p, tt, r in csv_rows if p == "textureless" and tt == t]
+            if rs:
+                ok = [r for r in rs if not r["failed"]]
+                L.append(f"- textureless, {LABELS[t]}: initialized on {len(ok)} of {len(rs)}, "
+                         f"{sum(r.get('resets', 0) for r in ok)} reset(s), mean ATE "
+                         f"{fmt(mean([r['ate_rmse'] for r in ok]), '.4f')} m.")
+    keys = ["error_after_10_median_px", "error_after_10_p90_px", "error_after_20_median_px", "error_after_20_p90_px"]
+    drift = []
+    for p in harsh:
+        tr = {t: [r["track"] for r in per_preset.get((p, t), []) if "track" in r] for t in ("raft", "klt")}
+        if not tr["raft"] or not tr["klt"]:
+            continue
+        m = {t: [mean([x.get(k) for x in tr[t]]) for k in keys] for t in tr}
+        under = all(a is not None and b is not None and a <= b for a, b in zip(m["raft"], m["klt"]))
+        drift.append(f"{p} {'under' if under else '**not under**'} ({fmt(m['raft'][2], '.2f')} ({fmt(m['raft'][3], '.2f')}) "
+                     f"against {fmt(m['klt'][2], '.2f')} ({fmt(m['klt'][3], '.2f')}) px after 20 frames)")
+    if drift:
+        L.append("- Track error after 10 and 20 frames against the rendered truth (median and p90), against KLT's: "
+                 + "; ".join(drift) + ".")
+    L.append("")
+    return L
+
+
 def figures(args, seed, seq, preset, runs_root, umavi=False):
     name = f"umavi_{preset}" if umavi else f"{seq}_{preset}"
     out = Path(args.figures) / name
@@ -463,30 +571,13 @@ def report(args):
              f"`docs/simulator.md`), `roft_vio --reanchor {args.reanchor}` with `examples/config/euroc_mono_imu.yaml` "
              f"(10 Hz to the estimator; {config_summary('euroc_mono_imu.yaml')}), "
              "evaluated as evo does (`evo_ape euroc GT EST -a`, `evo_rpe euroc GT EST -a --delta 1 --delta_unit f`, "
-             "translation, metres). Trackers: **RAFT (roft)** = `roft_vio --tracker raft`, the default: RAFT (paper) with "
-             "`flow::AnchoredFlow` (sub-pixel alignment frame to frame and against each track's first patch, "
-             "affine-warped where an F test says the warp fits it better, since 2026-12-24; a point "
-             "neither accepts is lost; gates relative to each frame's estimated noise) and the KD-tree then "
-             "fundamental-matrix RANSAC rejectors; **RAFT (roft), translated anchors** = the default before 2026-12-24 "
-             "(`--refine-warp translation`: the first patch only moved); **RAFT (roft), published images only** = the "
-             "default tracking only the images handed to the estimator (`--track published`: 10 of 20 Hz, the flow "
-             "spanning the skipped image; its tracker statistics are over frames 0.1 s apart); "
-             "**RAFT (roft), border patches** = the "
-             "default with `--refine-inside 0.5` (near the border the part of a patch inside the image is aligned, "
-             "if at least half; the default aligns whole patches only); "
-             "**RAFT (roft), absolute gates** = the default before 2026-12-21 "
-             "(`--refine-noise off`: the alignments' NCC and convergence gates in absolute units); "
-             "**RAFT (paper)** = RAFT-small at input scale 0.5, 6 iterations, "
-             "warm start, KD-tree motion rejector (the paper's Algorithm 1); **RAFT refined** = the same with "
-             "`flow::RefinedFlow` (sub-pixel photometric refinement with gain/offset, roft's addition; absolute gates); "
-             "**RAFT (roft), smoothed** = the absolute-gates tracker with `--refine-smooth 1` (both images Gaussian-smoothed, "
-             "sigma 1 px, before the alignments); **RAFT (roft), 21x21** = the default with `--refine-window 10` "
-             "(KLT's window size for the alignments); **KLT** = "
-             "VINS-Mono's front end (CLAHE, 21x21 pyramidal LK, fundamental-matrix RANSAC). Means over seeds; "
+             "translation, metres). Trackers: " + "; ".join(f"**{LABELS[t]}** = {DESCRIPTIONS[t]}" for t in args.trackers)
+             + ". Means over seeds; "
              "a failure is a run whose estimator never initialized.\n")
     findings = Path(args.report).with_name(Path(args.report).stem + "_findings.md")  # results.md: results_findings.md
     if findings.exists():  # the hand-written reading of the numbers below, kept beside the report
         L.append(findings.read_text().rstrip() + "\n")
+    L += goals_section(args, csv_rows, per_preset)
     L.append("## Table 1: mean RPE [m] / ATE RMSE [m] (Sim3 scale), resets\n")
     if len(seeds_done) > 1:
         L.append("Means over the seeds that ran; in brackets the ATE RMSE of each seed that did not fail, in seed "
@@ -515,7 +606,7 @@ def report(args):
         ratio = fmt(k / r, ".2f") if k and r else "—"
         L.append(f"| {row['seq'][:5]} | {row['preset']} | " + " | ".join(cells) + f" | {ratio} |")
     L.append("")
-    L.append("## Per preset, over the three trajectories: ATE RMSE [m] (mean), tracker statistics\n")
+    L.append("## Per preset, over the trajectories: ATE RMSE [m] (mean), tracker statistics\n")
     L.append("Track errors are against the rendered ground truth (`bench/track_vs_truth.py`: the first "
              "observation back-projected with the rendered depth, projected along the true poses): the "
              "frame-to-frame step error and the error a track has accumulated after 10 and 20 frames (medians, p90 in "

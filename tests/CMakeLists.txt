@@ -6,6 +6,9 @@ target_link_libraries(roft_test_main PUBLIC doctest::doctest)
 set(ROFT_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(ROFT_PYTHON /usr/bin/python3)
 
+# bench/experiment.py's report arithmetic (the head-to-head counts of docs/results.md) on fabricated runs.
+add_test(NAME bench.experiment.report COMMAND ${ROFT_PYTHON} ${PROJECT_SOURCE_DIR}/bench/test_experiment.py)
+
 # PyTorch-backed tests: ON requires Debian's python3-torch, AUTO uses it when present.
 if(ROFT_TORCH_TESTS STREQUAL "AUTO")
   execute_process(COMMAND ${ROFT_PYTHON} -c "import torch, torchvision" RESULT_VARIABLE _torch_rc

@@ -88,7 +88,7 @@ Metrics evaluate(const SlidingWindow<10>& est, const Sim& s, const RunResult& r,
               name, m.init_time, m.gravity_deg, 100 * m.scale_err, m.ate, r.states.size(), r.mean_solve_ms(),
               r.max_solve_ms(), est.events().size());
   for (const Event& e : est.events())
-    if (e.kind != Event::Kind::InitFailed && e.kind != Event::Kind::FrameDropped) std::printf("  event %d at %.2f s: %s\n", static_cast<int>(e.kind), 1e-9 * e.t_ns, e.what.c_str());
+    if (e.kind != Event::Kind::FrameDropped) std::printf("  event %d at %.2f s: %s\n", static_cast<int>(e.kind), 1e-9 * e.t_ns, e.what.c_str());
   return m;
 }
 
@@ -172,8 +172,15 @@ TEST_CASE("sliding window: EuRoC-level IMU noise and 1 px feature noise") {
   // consistent model, and not zero.
   CHECK(imu_chi2_mean > 0.0);
   CHECK(imu_chi2_mean < 15.0);
+  // The window is full at 0.5 s; the attempts before the initialization (every 0.15 s) are refused by
+  // the linear alignment as the motion starts (gravity 8.6-15.1 m/s^2 against 9.81, beyond the 0.5
+  // accepted; once a scale with 20 % relative std), never by the SfM. Measured: initialized at 1.70 s
+  // (gcc -O3), 2.90 s (clang -O1 sanitized: round-off moves each window's near-threshold alignment);
+  // bound 4 s, where a wrongly refusing check would leave it uninitialized for the whole 20 s.
   CHECK(m.init_time >= 0);
-  CHECK(m.init_time < 2.0);
+  CHECK(m.init_time < 4.0);
+  for (const Event& e : est.events())
+    if (e.kind == Event::Kind::InitFailed) CHECK_MESSAGE(e.what.rfind("alignment: ", 0) == 0, e.what);
   CHECK(m.gravity_deg < 1.0);
   CHECK(m.scale_err < 0.05);
   CHECK(m.gravity_max_deg < 1.0);

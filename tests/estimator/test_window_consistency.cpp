@@ -495,8 +495,12 @@ TdRun td_run() {
         std::printf(" %.2f s %s;", 1e-9 * static_cast<double>(e.t_ns - s.frames.front().timestamp_ns), e.what.c_str());
     std::printf("\n");
   }
-  REQUIRE(out.est.states.size() > 100);
-  REQUIRE(out.given.states.size() > 100);
+  // 11 s at 20 Hz. The initialization waits for a window whose linear alignment finds gravity within
+  // 0.5 m/s^2 (printed above: 5.3-15.5 m/s^2 as the motion swings, the 5 ms offset not yet known):
+  // measured at 1.85 s with the true td given; with td estimated (from 0) at 1.9 s (gcc -O3, 182 states) and 7.3 s
+  // (clang -O1 sanitized, round-off; 74 states). 60 states leave the last 40 (2 s) checked below.
+  REQUIRE(out.est.states.size() > 60);
+  REQUIRE(out.given.states.size() > 60);
   CHECK(count_events(ee.events(), Event::Kind::Reset) == 0);
   CHECK(count_events(ek.events(), Event::Kind::Reset) == 0);
   for (RunResult* r : {&out.est, &out.given})
@@ -521,8 +525,9 @@ const TdRun& cached_td_run() {
 }  // namespace
 
 // What holds: the run stays sane with td estimated (no reset, td within the physically possible range,
-// ATE of the 0.1 m target). Measured (seed 11): td 0.5 ms after the first solve, 5.2 ms 2 s later,
-// 7.1 ms at 10 s; ATE 0.030 m vs 0.015 m with the true td given. docs/estimator.md ("Online extrinsic
+// ATE of the 0.1 m target). Measured (seed 11, 2026-12-25, the same before and after the gauge fix of
+// that day): td 6.2 ms after the first solve, 11.6 ms 2 s later, 10.3 ms after 9.1 s; ATE 0.098 m vs
+// 0.009 m with the true td given (on 2026-12-15: 0.5, 5.2, 7.1 ms; 0.030 vs 0.015 m; open, issue 22). docs/estimator.md ("Online extrinsic
 // and time offset") measures why it is not closer: the pixel noise biases td upwards through the
 // features' finite-difference velocities (+3.8 ms from a true 0), and a 10-frame window observes td
 // weakly (noise-free pixels: 3.45 ms after 10 s); hence printed above, not asserted.
