@@ -6,7 +6,8 @@
 // GT: EuRoC ground-truth CSV or TUM; each FILE a TUM trajectory (roft_vio's trajectory.tum). Each
 // estimate is SE3-aligned to the ground truth on its own (evo_ape/evo_rpe ... -a, RPE delta N
 // frames, default 1), as roft_eval does. Colours: a label containing "KLT" is the baseline (purple),
-// one containing "refined" orange, the others ROFT green (the paper's colours). Writes
+// one containing "refined" or "paper" orange (a RAFT variant beside roft's), the others ROFT green (the
+// paper's colours). Writes
 // DIR/trajectory_xy.png, DIR/rpe_over_time.png, DIR/rpe_box.png, DIR/ate_over_time.png and prints one
 // line per estimate (ATE RMSE, mean RPE). A FILE that cannot be read or evaluated is an error naming it.
 // Exit status: 0 done, 1 bad data, 2 bad usage.
@@ -88,7 +89,8 @@ int main(int argc, char** argv) {
         throw Error("evaluating " + e.path + " against " + gt_path + ": " + err.what());
       }
       const plot::Color c = e.label.find("KLT") != std::string::npos       ? plot::colors::klt
-                            : e.label.find("refined") != std::string::npos ? plot::colors::orange
+                            : e.label.find("refined") != std::string::npos || e.label.find("paper") != std::string::npos
+                                ? plot::colors::orange
                                                                            : plot::colors::ours;
       if (traj.empty() || r.est.front().t_ns < t_first) t_first = r.est.front().t_ns;
       t_last = std::max(t_last, r.est.back().t_ns);
