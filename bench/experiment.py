@@ -368,6 +368,8 @@ def load_run(run_dir):
     r = {"failed": (run_dir / "failed.txt").exists()}
     if (run_dir / "metrics.json").exists():
         r.update(json.loads((run_dir / "metrics.json").read_text()))
+        if "track" in r:  # roft_vio's --track mode ("all" or "published"); "track" below is the scoring
+            r["track_mode"] = r.pop("track")
     if (run_dir / "track.json").exists():
         r["track"] = json.loads((run_dir / "track.json").read_text())[0]
     frames = run_dir / "frames.csv"

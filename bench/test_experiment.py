@@ -62,7 +62,11 @@ class Report(unittest.TestCase):
                     if ate is None:
                         (d / "failed.txt").write_text("never initialized\n")
                         continue
-                    (d / "metrics.json").write_text(json.dumps({k: v for k, v in run(ate).items() if k != "track"}))
+                    metrics = {k: v for k, v in run(ate).items() if k != "track"}
+                    metrics["track"] = "all"  # roft_vio's --track mode, as its metrics.json names it
+                    (d / "metrics.json").write_text(json.dumps(metrics))
+                    if (seed, seq, preset) == (2, "MH_05_difficult", "textureless"):
+                        continue  # a run not scored (bench/track_vs_truth.py failed or not yet run)
                     (d / "track.json").write_text(json.dumps([run(ate, after20=(0.3, 1.0) if t == "raft" else (0.7, 2.5))["track"]]))
             args = SimpleNamespace(runs=str(tmp / "runs"), data=str(tmp / "data"), report=str(tmp / "results.md"),
                                    figures=str(tmp / "results"), seeds=[1, 2],
