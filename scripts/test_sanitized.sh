@@ -5,7 +5,7 @@
 # with gcc -O3 (docs/robustness.md section 4), which CI's 90 minutes could not hold. Under ROFT_SANITIZE the
 # heaviest cases run shorter (fewer seeds or images, the same checks; tests/test_support.hpp's kSanitized and
 # tests/CMakeLists.txt), and ctest runs two tests at a time with one OpenMP thread each (the RAFT suites two).
-# Not yet in .ci/run: the three tests that failed under clang's rounding are mended, not yet rerun sanitized (docs/robustness.md section 4).
+# Not yet in .ci/run: the three tests that failed under clang's rounding are mended (each passes sanitized alone); the whole suite is to be rerun (docs/robustness.md section 4).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${ROFT_SAN_BUILD_DIR:-build-san}
