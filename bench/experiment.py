@@ -459,15 +459,15 @@ def goals_section(args, csv_rows, per_preset):
     L.append(f"Seed{'s' if len(TUNING_SEEDS) > 1 else ''} {', '.join(map(str, sorted(TUNING_SEEDS)))}: the "
              "sequences the default's settings were chosen on; the other seeds are held out (never used for a "
              "choice). A run wins when its ATE RMSE is <= the other's, or the other never initialized.\n")
-    for a in [t for t in args.trackers if t != "klt"]:
-        h = head_to_head(csv_rows, a, "klt", harsh)
+    vs_klt = {a: head_to_head(csv_rows, a, "klt", harsh) for a in args.trackers if a != "klt"}
+    for a, h in vs_klt.items():
         if not h:
             continue
         held = [x for x in h if x[0] not in TUNING_SEEDS]
         per = ", ".join(f"{p} {sum(x[3] for x in h if x[2] == p)} of {sum(1 for x in h if x[2] == p)}" for p in harsh)
         L.append(f"- **{LABELS[a]}**: ATE <= KLT's on **{sum(x[3] for x in h)} of {len(h)}** non-textureless runs "
                  f"({per}); held out: **{sum(x[3] for x in held)} of {len(held)}**.")
-    h = head_to_head(csv_rows, "raft", "klt", harsh)
+    h = vs_klt["raft"]
     lost = [x for x in h if not x[3]]
     if lost:
         L.append("- Runs where " + LABELS["raft"] + " is behind KLT (ATE RMSE, m): " + "; ".join(

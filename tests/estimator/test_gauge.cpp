@@ -24,7 +24,7 @@ Quaterniond body_x_up(double h, double t, double phi) {
   return tilt(phi, t) * rz(h) * x_up;
 }
 /// alpha == beta modulo 2 pi, to 1e-12 rad.
-bool estimator_turn_check(double alpha, double beta) { return std::abs(std::remainder(alpha - beta, 2 * M_PI)) < 1e-12; }
+bool same_angle(double alpha, double beta) { return std::abs(std::remainder(alpha - beta, 2 * M_PI)) < 1e-12; }
 }  // namespace
 
 TEST_CASE("turn_about_gravity: the turn, not the tilt, at any heading and with body x up") {
@@ -36,13 +36,13 @@ TEST_CASE("turn_about_gravity: the turn, not the tilt, at any heading and with b
         CAPTURE(beta);
         const Quaterniond b = body_x_up(h, t, 0.7);
         // A pure turn about gravity: exactly beta.
-        CHECK(estimator_turn_check(roft::estimator::turn_about_gravity(rz(beta) * b, b), beta));
+        CHECK(same_angle(roft::estimator::turn_about_gravity(rz(beta) * b, b), beta));
         // A tilt on top of the turn (the solve moved frame 0's tilt): still beta; Rz(alpha) b has a's heading.
         const Quaterniond a = tilt(-0.4, 0.01) * rz(beta) * b;
         const double alpha = roft::estimator::turn_about_gravity(a, b);
-        CHECK(estimator_turn_check(alpha, beta));
+        CHECK(same_angle(alpha, beta));
         // The same by a sign flip of the quaternion.
-        CHECK(estimator_turn_check(roft::estimator::turn_about_gravity(Quaterniond(-a.w(), -a.x(), -a.y(), -a.z()), b), beta));
+        CHECK(same_angle(roft::estimator::turn_about_gravity(Quaterniond(-a.w(), -a.x(), -a.y(), -a.z()), b), beta));
       }
 }
 

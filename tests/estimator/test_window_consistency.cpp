@@ -497,8 +497,9 @@ TdRun td_run() {
   }
   // 11 s at 20 Hz. The initialization waits for a window whose linear alignment finds gravity within
   // 0.5 m/s^2 (printed above: 5.3-15.5 m/s^2 as the motion swings, the 5 ms offset not yet known):
-  // measured at 1.85 s with the true td given; with td estimated (from 0) at 1.9 s (gcc -O3, 182 states) and 7.3 s
-  // (clang -O1 sanitized, round-off; 74 states). 60 states leave the last 40 (2 s) checked below.
+  // measured at 1.85 s with the true td given; with td estimated (from 0) at 1.9 s (gcc -O3, 182
+  // states) and 7.3 s (clang -O1 sanitized, round-off; 74 states). 60 states leave the last 40 (2 s)
+  // checked below.
   REQUIRE(out.est.states.size() > 60);
   REQUIRE(out.given.states.size() > 60);
   CHECK(count_events(ee.events(), Event::Kind::Reset) == 0);
@@ -527,10 +528,11 @@ const TdRun& cached_td_run() {
 // What holds: the run stays sane with td estimated (no reset, td within the physically possible range,
 // ATE of the 0.1 m target). Measured (seed 11, 2026-12-25, the same before and after the gauge fix of
 // that day): td 6.2 ms after the first solve, 11.6 ms 2 s later, 10.3 ms after 9.1 s; ATE 0.098 m vs
-// 0.009 m with the true td given (on 2026-12-15: 0.5, 5.2, 7.1 ms; 0.030 vs 0.015 m; open, issue 22). docs/estimator.md ("Online extrinsic
-// and time offset") measures why it is not closer: the pixel noise biases td upwards through the
-// features' finite-difference velocities (+3.8 ms from a true 0), and a 10-frame window observes td
-// weakly (noise-free pixels: 3.45 ms after 10 s); hence printed above, not asserted.
+// 0.009 m with the true td given (on 2026-12-15: 0.5, 5.2, 7.1 ms; 0.030 vs 0.015 m; open, issue 22;
+// the clang build: 5.5 ms, 0.031 m). docs/estimator.md ("Online extrinsic and time offset") measures
+// why it is not closer: the pixel noise biases td upwards through the features' finite-difference
+// velocities (+3.8 ms from a true 0), and a 10-frame window observes td weakly (noise-free pixels:
+// 3.45 ms after 10 s); hence printed above, not asserted.
 TEST_CASE("estimate_td: a 5 ms camera-IMU offset, estimated from td = 0, keeps the run sane") {
   const TdRun& r = cached_td_run();
   for (double td : r.est.td) CHECK((std::isfinite(td) && td > -0.005 && td < 0.015));
