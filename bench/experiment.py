@@ -76,6 +76,10 @@ TRACKERS = {
     # the default tracking only the images the estimator is given (10 of 20 Hz; pipeline::OdometryParams::
     # track_every_image, docs/frontend.md section 14): RAFT's flow spans the skipped image
     "raft-published": ["--tracker", "raft", "--track", "published"],
+    # the default with the refinement's patch grown with the frame's noise (RefineParams::window_noise_ref_dn
+    # 2.75 DN, docs/frontend.md section 15), and the same for the frame-to-frame step only, the anchors 11x11
+    "raft-grown": ["--tracker", "raft", "--refine-window-noise", "2.75"],
+    "raft-grownstep": ["--tracker", "raft", "--refine-window-noise", "2.75", "--refine-anchor-window", "fixed"],
     "klt": ["--tracker", "klt"],
 }
 LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracked", "raft-flatkept": "RAFT (roft), flat tracks kept",
@@ -83,7 +87,8 @@ LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracke
           "raft-refined": "RAFT refined", "raft-smooth": "RAFT (roft), smoothed", "raft-21": "RAFT (roft), 21x21",
           "raft-translation": "RAFT (roft), translated anchors", "raft-affine-always": "RAFT (roft), affine anchors, no F test",
           "raft-similarity": "RAFT (roft), similarity anchors", "raft-border": "RAFT (roft), border patches", "raft-vetokeep": "RAFT (roft), veto keeps anchors",
-          "raft-published": "RAFT (roft), published images only", "klt": "KLT"}
+          "raft-published": "RAFT (roft), published images only", "raft-grown": "RAFT (roft), grown patches",
+          "raft-grownstep": "RAFT (roft), grown step patches", "klt": "KLT"}
 
 # What each tracker is, for the report's header (only the trackers of a run are described).
 DESCRIPTIONS = {
@@ -111,6 +116,10 @@ DESCRIPTIONS = {
     "raft-vetokeep": "the default with the veto's kept points keeping their anchors (`--refine-veto-anchor keep`)",
     "raft-published": "the default tracking only the images handed to the estimator (`--track published`: 10 of "
                       "20 Hz, the flow spanning the skipped image; its tracker statistics are over frames 0.1 s apart)",
+    "raft-grown": "the default with the alignments' patch grown with the frame's noise, side 11 px x noise / "
+                  "2.75 DN up to 21 (`--refine-window-noise 2.75`)",
+    "raft-grownstep": "raft-grown with only the frame-to-frame step's patch grown, the anchor patches 11x11 "
+                      "(`--refine-anchor-window fixed`)",
     "klt": "VINS-Mono's front end with VINS-Mono's parameters (CLAHE, 21x21 pyramidal LK, fundamental-matrix RANSAC)",
 }
 assert set(DESCRIPTIONS) == set(TRACKERS) == set(LABELS), "every tracker needs a label and a description"

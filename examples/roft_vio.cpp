@@ -529,12 +529,16 @@ int main(int argc, char** argv) {
                           {"refine_smooth_px", raft_refined ? o.refine.smooth_px : 0.0},
                           {"refine_noise", raft_refined && o.refine.noise},
                           {"refine_half_window", raft_refined ? o.refine.half_window : 0},
+                          {"refine_window_noise_ref_dn", raft_refined && o.refine.noise ? o.refine.window_noise_ref_dn : 0.0},
+                          {"refine_max_half_window", raft_refined && o.refine.noise && o.refine.window_noise_ref_dn > 0 ? o.refine.max_half_window : 0},
                           {"refine_min_inside_fraction", raft_refined ? o.refine.min_inside_fraction : 0.0},
                           {"refine_max_drop_fraction", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_drop_fraction : 0.0},
                           {"refine_max_flat_frames", raft_refined && o.refine.mode == "anchor-drop" ? o.refine.max_flat_frames : -1},
                           {"refine_veto_keeps_anchor", raft_refined && o.refine.mode == "anchor-drop" && o.refine.veto_keeps_anchor},
                           {"refine_warp", raft_refined && o.refine.anchored() ? (o.refine.warp == flow::PatchWarp::affine ? "affine"
                                           : o.refine.warp == flow::PatchWarp::similarity ? "similarity" : "translation") : "none"},
+                          {"refine_anchor_window", raft_refined && o.refine.anchored() && o.refine.noise && o.refine.window_noise_ref_dn > 0
+                                                       ? (o.refine.anchor_grow_window ? "grown" : "fixed") : "none"},
                           {"refine_warp_min_f", raft_refined && o.refine.anchored() && o.refine.warp != flow::PatchWarp::translation
                                                     ? o.refine.warp_min_f : 0.0},
                           {"rejector", o.tracker == "raft" ? o.rejector : "fransac"},

@@ -23,6 +23,8 @@ JOBS=${ROFT_FUZZ_JOBS:-2}
 
 fuzz_one() {
   local t=$1 work="$BUILD/corpus/$1"
+  # A step of this setup failing (set -e ends the background job) says so, instead of a missing line.
+  trap 'echo "[fuzz] $t: failed at line $LINENO: $BASH_COMMAND" >&2' ERR
   rm -rf "$work" && mkdir -p "$work" && cp tests/fuzz/corpus/"$t"/* "$work"/
   # -close_fd_mask=1: the readers' warnings on stdout would dominate the time; stderr (reports) kept.
   if "$BUILD/fuzz/fuzz_$t" "$work" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=2048 \

@@ -473,6 +473,16 @@ if(TARGET roft_vio)
     "$<TARGET_FILE:roft_vio> --refine-noise yes")
   roft_cli_error_test(examples.roft_vio.bad_refine_window 2 "--refine-window expects an integer half size in \\[1, 20\\], got '0'"
     "$<TARGET_FILE:roft_vio> --refine-window 0")
+  roft_cli_error_test(examples.roft_vio.bad_refine_window_noise 2 "--refine-window-noise expects a noise level in DN in \\[0, 255\\] \\(0: fixed patches\\), got '-1'"
+    "$<TARGET_FILE:roft_vio> --refine-window-noise -1")
+  roft_cli_error_test(examples.roft_vio.bad_refine_max_window 2 "--refine-max-window expects an integer half size in \\[1, 20\\], got '21'"
+    "$<TARGET_FILE:roft_vio> --refine-max-window 21")
+  roft_cli_error_test(examples.roft_vio.refine_window_noise_without_noise 2 "--refine-max-window has no effect with --refine-noise off \\(the patch grows with the estimated noise\\)"
+    "$<TARGET_FILE:roft_vio> --refine-noise off --refine-max-window 8")
+  roft_cli_error_test(examples.roft_vio.refine_max_window_without_window_noise 2 "--refine-max-window has no effect without --refine-window-noise \\(the patch is --refine-window's\\)"
+    "$<TARGET_FILE:roft_vio> --refine-max-window 8")
+  roft_cli_error_test(examples.roft_vio.bad_refine_anchor_window 2 "--refine-anchor-window expects grown or fixed, got 'small'"
+    "$<TARGET_FILE:roft_vio> --refine-anchor-window small")
   roft_cli_error_test(examples.roft_vio.bad_refine_max_drop 2 "--refine-max-drop expects a fraction in \\[0, 1\\], got '1.5'"
     "$<TARGET_FILE:roft_vio> --refine-max-drop 1.5")
   roft_cli_error_test(examples.roft_vio.bad_refine_max_flat 2 "--refine-max-flat expects a number of frames in \\[-1, 1000\\] \\(-1: flat tracks kept\\), got '-2'"

@@ -24,6 +24,12 @@
   "                        noise-free patches, convergence at the noise-limited precision (default on;\n" \
   "                        off: the absolute gates of before; docs/frontend.md section 8)\n" \
   "  --refine-window H     the refinement's patch half size: (2H+1)^2 pixels, H in [1, 20] (default 5)\n" \
+  "  --refine-window-noise S  with --refine-noise on: the patch grows with the frame's noise, its half size\n" \
+  "                        H * noise / S rounded, up to --refine-max-window (default 0: H always; S = 2.75\n" \
+  "                        DN measured in docs/frontend.md section 15)\n" \
+  "  --refine-max-window M the largest half size the noise may choose, in [1, 20] (default 10)\n" \
+  "  --refine-anchor-window W  anchor modes, with --refine-window-noise: the anchor patches' size: grown\n" \
+  "                        (default: as the step's) or fixed (--refine-window's whatever the noise)\n" \
   "  --refine-inside F     the fraction of a patch that must be inside the images for its point to be\n" \
   "                        refined, the rest left out, in (0, 1] (default 1: the whole patch; 0.5 measured in\n" \
   "                        docs/frontend.md section 12)\n" \
@@ -50,14 +56,19 @@ struct RefineOptions {
   double smooth_px = flow::RefineParams{}.smooth_sigma_px;
   bool noise = flow::RefineParams{}.estimate_noise;
   int half_window = flow::RefineParams{}.half_window;
+  double window_noise_ref_dn = flow::RefineParams{}.window_noise_ref_dn;
+  int max_half_window = flow::RefineParams{}.max_half_window;
   double min_inside_fraction = flow::RefineParams{}.min_inside_fraction;
   double max_drop_fraction = flow::AnchorParams{}.max_drop_fraction;
   int max_flat_frames = flow::AnchorParams{}.max_flat_frames;
   bool veto_keeps_anchor = flow::AnchorParams{}.veto_keeps_anchor;
   flow::PatchWarp warp = flow::AnchorParams{}.warp;
   double warp_min_f = flow::AnchorParams{}.warp_min_f;
+  bool anchor_grow_window = flow::AnchorParams{}.grow_window;
   std::string first_given;        ///< the first --refine-* option given (not --refine itself); for check()
   std::string first_anchor_drop;  ///< the first given of those only anchor-drop reads; for check()
+  std::string first_grown;         ///< the first of --refine-max-window / --refine-anchor-window given (they need --refine-window-noise)
+  std::string first_window_noise;  ///< the first of --refine-window-noise / --refine-max-window given (they need the noise estimate)
   std::string first_anchored;     ///< the first of --refine-warp / --refine-warp-f given (the anchor modes read them); for check()
 
   /// The usage lines of the options below (ROFT_REFINE_USAGE, a literal for the programs' usage texts).
@@ -75,6 +86,12 @@ struct RefineOptions {
       noise = cli.onoff(opt, value());
     else if (opt == "--refine-window")
       half_window = cli.number<int>(opt, value(), 1, 20, "an integer half size in [1, 20]");
+    else if (opt == "--refine-window-noise")
+      window_noise_ref_dn = cli.number<double>(opt, value(), 0.0, 255.0, "a noise level in DN in [0, 255] (0: fixed patches)");
+    else if (opt == "--refine-max-window")
+      max_half_window = cli.number<int>(opt, value(), 1, 20, "an integer half size in [1, 20]");
+    else if (opt == "--refine-anchor-window")
+      anchor_grow_window = cli.choice<bool>(opt, value(), {{"grown", true}, {"fixed", false}});
     else if (opt == "--refine-inside") {
       const std::string v = value();
       min_inside_fraction = cli.number<double>(opt, v, 0.0, 1.0, "a fraction in (0, 1]");
@@ -96,7 +113,10 @@ struct RefineOptions {
     if (opt != "--refine" && first_given.empty()) first_given = opt;
     if ((opt == "--refine-max-drop" || opt == "--refine-max-flat" || opt == "--refine-veto-anchor") && first_anchor_drop.empty())
       first_anchor_drop = opt;
-    if ((opt == "--refine-warp" || opt == "--refine-warp-f") && first_anchored.empty()) first_anchored = opt;
+    if ((opt == "--refine-window-noise" || opt == "--refine-max-window") && first_window_noise.empty()) first_window_noise = opt;
+    if ((opt == "--refine-max-window" || opt == "--refine-anchor-window") && first_grown.empty()) first_grown = opt;
+    if ((opt == "--refine-warp" || opt == "--refine-warp-f" || opt == "--refine-anchor-window") && first_anchored.empty())
+      first_anchored = opt;
     return true;
   }
 
@@ -109,6 +129,10 @@ struct RefineOptions {
     if (!refines()) cli.usage_error(first_given + " has no effect with --refine off");
     if (!first_anchor_drop.empty() && mode != "anchor-drop")
       cli.usage_error(first_anchor_drop + " has no effect with --refine " + mode + " (it is anchor-drop's)");
+    if (!first_window_noise.empty() && !noise)
+      cli.usage_error(first_window_noise + " has no effect with --refine-noise off (the patch grows with the estimated noise)");
+    if (!first_grown.empty() && !(window_noise_ref_dn > 0))
+      cli.usage_error(first_grown + " has no effect without --refine-window-noise (the patch is --refine-window's)");
     if (!first_anchored.empty() && !anchored())
       cli.usage_error(first_anchored + " has no effect with --refine " + mode + " (it is the anchor modes')");
   }
@@ -122,6 +146,8 @@ struct RefineOptions {
     rp.smooth_sigma_px = smooth_px;
     rp.estimate_noise = noise;
     rp.half_window = half_window;
+    rp.window_noise_ref_dn = window_noise_ref_dn;
+    rp.max_half_window = max_half_window;
     rp.min_inside_fraction = min_inside_fraction;
     return rp;
   }
@@ -132,6 +158,7 @@ struct RefineOptions {
     ap.veto_keeps_anchor = veto_keeps_anchor;
     ap.warp = warp;
     ap.warp_min_f = warp_min_f;
+    ap.grow_window = anchor_grow_window;
     return ap;
   }
 
@@ -140,11 +167,16 @@ struct RefineOptions {
     if (!refines()) return "";
     std::string l = mode == "on" ? "refined" : mode == "drop" ? "refined, drop"
                     : mode == "anchor" ? "refined, anchored" : "refined, anchored, drop";
-    char b[64];
+    char b[96];
     if (smooth_px > 0) std::snprintf(b, sizeof b, ", smoothed %g px", smooth_px), l += b;
     if (noise != flow::RefineParams{}.estimate_noise) l += noise ? ", noise-relative gates" : ", absolute gates";
     if (half_window != flow::RefineParams{}.half_window)
       std::snprintf(b, sizeof b, ", %dx%d patches", 2 * half_window + 1, 2 * half_window + 1), l += b;
+    if (window_noise_ref_dn > 0 && noise)
+      std::snprintf(b, sizeof b, ", patches grown from %g DN up to %dx%d", window_noise_ref_dn, 2 * max_half_window + 1,
+                    2 * max_half_window + 1), l += b;
+    if (anchored() && window_noise_ref_dn > 0 && anchor_grow_window != flow::AnchorParams{}.grow_window)
+      l += anchor_grow_window ? ", anchor patches grown" : ", anchor patches fixed";
     if (min_inside_fraction != flow::RefineParams{}.min_inside_fraction)
       std::snprintf(b, sizeof b, ", %g of a patch inside", min_inside_fraction), l += b;
     if (mode == "anchor-drop" && max_drop_fraction != flow::AnchorParams{}.max_drop_fraction)

@@ -241,12 +241,13 @@ TEST_SUITE("frontend") {
     };
     const Eigen::Vector2d step(0.37, 0.23);
     const int frames = 30;
-    auto run = [&](bool noise_relative, int& alive, double& mean_error) {
+    auto run = [&](bool noise_relative, double window_noise_ref_dn, int& alive, double& mean_error) {
       FixedFlow base;
       base.d = step.cast<float>() + Eigen::Vector2f(0.5f, 0.0f);  // within the step's 1.5 px
       RefineParams rp;
       rp.drop_untrusted = true;
       rp.estimate_noise = noise_relative;
+      rp.window_noise_ref_dn = window_noise_ref_dn;
       AnchorParams never_vetoed;  // the test is of the points' gates, not of the frame's veto
       never_vetoed.max_drop_fraction = 1.0;
       AnchoredFlow<FixedFlow> flow(base, rp, never_vetoed);
@@ -274,15 +275,19 @@ TEST_SUITE("frontend") {
         mean_error += (q[i].cast<double>() - (start[static_cast<std::size_t>(index[i])].cast<double>() + frames * step)).norm();
       mean_error /= std::max<std::size_t>(q.size(), 1);
     };
-    int alive_abs = 0, alive_rel = 0;
-    double err_abs = 0, err_rel = 0;
-    run(false, alive_abs, err_abs);
-    run(true, alive_rel, err_rel);
+    int alive_abs = 0, alive_rel = 0, alive_grown = 0;
+    double err_abs = 0, err_rel = 0, err_grown = 0;
+    run(false, 0, alive_abs, err_abs);  // 11x11 patches in both: the gates alone
+    run(true, 0, alive_rel, err_rel);
+    run(true, 2.75, alive_grown, err_grown);  // the patch grown with the noise: 21x21 at 6 DN
     MESSAGE("after " << frames << " frames: absolute gates " << alive_abs << " of 24 tracks alive (mean error " << err_abs
-                     << " px), noise-relative " << alive_rel << " (" << err_rel << " px)");
+                     << " px), noise-relative " << alive_rel << " (" << err_rel << " px), with the patch grown "
+                     << alive_grown << " (" << err_grown << " px)");
     CHECK(alive_rel >= 20);
     CHECK(alive_rel > alive_abs);
     CHECK(err_rel < 0.35);
+    CHECK(alive_grown >= alive_rel);
+    CHECK(err_grown < 0.75 * err_rel);
   }
 
   // Points on a flat patch have only Base's estimate (docs/frontend.md section 9: dense flow drifts
@@ -360,5 +365,79 @@ TEST_SUITE("frontend") {
     const RefineImage img(render(0, 0, rng));
     CHECK_THROWS_WITH(align_template(Eigen::VectorXd::Zero(10), img, {50, 50}, {0, 0}),
                       doctest::Contains("the template has 10 samples, expected 121 (half_window 5)"));
+  }
+
+  // The patch grown with the frame's noise (RefineParams::window_noise_ref_dn = 2.75 DN): an anchor keeps the size
+  // it was sampled at and is aligned at that size. The corner texture moves 0.37, 0.23 px per frame;
+  // every 5 frames the light changes between bright (full contrast, 1.5 DN of noise: 11x11 patches) and
+  // dim (half contrast, 7 DN: 21x21), so tracks anchored in one regime are aligned in the other.
+  // The tracks start in a dim frame. Measured (this seed): every track aligned against its anchor in every
+  // frame, none re-anchored; mean error after 30 frames 0.053 px with the anchors grown (21x21, sampled
+  // dim), 0.113 with 11x11 anchors (AnchorParams::grow_window false); bounds: no re-anchoring, 24 of 24
+  // alive, mean error < 0.15 px, the grown anchors the more precise.
+  TEST_CASE("AnchoredFlow: anchors sampled at one patch size are aligned at it when the noise changes the frame's") {
+    auto scene = [](int k, std::mt19937& rng) {
+      const bool dim = (k / 5) % 2 == 1;
+      std::normal_distribution<double> noise(0.0, dim ? 7.0 : 1.5);
+      const double sx = 0.37 * k, sy = 0.23 * k, contrast = dim ? 0.5 : 1.0;
+      cv::Mat m(140, 200, CV_8UC1);
+      for (int y = 0; y < 140; ++y)
+        for (int x = 0; x < 200; ++x) {
+          const double X = x - sx, Y = y - sy;
+          const double v = 40 * std::sin(0.7 * X + 0.3 * Y) + 40 * std::cos(0.35 * X - 0.75 * Y) +
+                           25 * std::sin(0.55 * X) * std::cos(0.6 * Y);
+          m.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(128 + contrast * v + noise(rng));
+        }
+      return m;
+    };
+    double err_of[2] = {0, 0};  // [grow_anchor]
+    for (const bool grow_anchor : {true, false}) {
+      CAPTURE(grow_anchor);
+      FixedFlow base;
+      base.d = Eigen::Vector2f(0.37f + 0.5f, 0.23f);
+      RefineParams grown;
+      grown.window_noise_ref_dn = 2.75;
+      AnchorParams ap;
+      ap.grow_window = grow_anchor;  // false: the anchors 11x11 in every frame, only the step's patch grown
+      AnchoredFlow<FixedFlow> flow(base, grown, ap);
+      std::mt19937 rng(5);
+      const int k0 = 5;  // the tracks start dim: their anchors 21x21 when grown, aligned so in the bright frames
+      flow.reset(scene(k0, rng));
+      std::vector<Eigen::Vector2f> start, q;
+      for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 6; ++i) start.push_back({30.0f + 28 * i, 28.0f + 28 * j});
+      q = start;
+      int reanchored = 0, anchored = 0, alive = 0;
+      std::vector<int> windows;
+      const int frames = 30;
+      for (int k = k0 + 1; k <= k0 + frames; ++k) {
+        std::vector<Eigen::Vector2f> out(q.size());
+        std::vector<std::uint8_t> ok(q.size());
+        flow.track(scene(k, rng), q, out, ok);
+        windows.push_back(flow.frame_params().half_window);
+        reanchored += flow.anchor_stats().reanchored;
+        anchored += flow.anchor_stats().anchored;
+        alive = 0;
+        for (std::size_t i = 0; i < q.size(); ++i) q[i] = q[i] + out[i], alive += ok[i];
+      }
+      double err = 0;
+      for (std::size_t i = 0; i < q.size(); ++i)
+        err += (q[i].cast<double>() - (start[i].cast<double>() + frames * Eigen::Vector2d(0.37, 0.23))).norm();
+      err /= static_cast<double>(q.size());
+      MESSAGE("30 frames, light changing every 5, anchors grown " << grow_anchor << ": " << anchored << " anchor alignments of " << 24 * (frames - 1) << ", "
+                                                    << reanchored << " re-anchored, mean error " << err << " px");
+      // windows[w]: the pair (k0 + w, k0 + w + 1); frames 5-9, 15-19 and 25-29 are dim
+      CHECK(windows[0] == 10);                        // both dim: 7 DN gives 12.7, clamped
+      CHECK((windows[4] >= 8 && windows[4] <= 10));   // dim to bright: the RMS of the two frames' noise, ~5.1 DN
+      CHECK(windows[5] == 5);                         // both bright
+      CHECK((windows[9] >= 8 && windows[9] <= 10));   // bright to dim
+      CHECK(windows[10] == 10);
+      CHECK(alive == 24);
+      CHECK(reanchored == 0);
+      CHECK(anchored == 24 * (frames - 1));  // frame 1 starts the tracks
+      CHECK(err < 0.15);
+      err_of[grow_anchor] = err;
+    }
+    CHECK(err_of[1] < err_of[0]);
   }
 }

@@ -386,6 +386,7 @@ TEST_SUITE("frontend") {
       flow.track(b, q, out, ok);
       plain.track(b, q, out_plain, ok);
       CHECK(flow.frame_params().noise_dn == doctest::Approx(relative.noise_dn));
+      CHECK(flow.frame_params().half_window == 5);  // the default does not grow the patch (the next test does)
       // With pre-smoothing the estimate (on the 8-bit frames) is scaled by what the blur leaves of white
       // noise: sigma 1 px keeps sum g_i^2 = 0.28 of its std (checked on blurred noise itself).
       RefineParams smoothed = est;
@@ -408,7 +409,80 @@ TEST_SUITE("frontend") {
       CHECK(flow.image().noise_dn == doctest::Approx(estimate_noise_dn(b)));
       CHECK(flow.last_stats().refined >= plain.last_stats().refined);
       for (std::size_t i = 0; i < q.size(); ++i) {
-        const RefineResult r = refine_point(A, B, q[i].cast<double>(), base.d.cast<double>(), relative);
+        const RefineResult r = refine_point(A, B, q[i].cast<double>(), base.d.cast<double>(), flow.frame_params());
+        CHECK(out[i] == (r.outcome == RefineOutcome::refined ? r.d.cast<float>() : base.d));
+      }
+    }
+  }
+
+  // The patch grown with the noise (RefineParams::window_noise_ref_dn = 2.75 DN; off by default):
+  // a translation's noise-limited std falls like sigma / sqrt(pixels), so the rule keeps the side of the
+  // patch proportional to the noise. On the dim 6 DN pair above, 21x21 patches (what the rule gives
+  // there) against 11x11: measured (this seed) see the MESSAGE; bound: the grown patches' mean error at
+  // most 0.75 of the fixed ones', none of the fixed ones' accepted points lost.
+  TEST_CASE("noise_half_window grows the patch with the noise, and the grown patch is more precise in the dark") {
+    CHECK(RefineParams{}.window_noise_ref_dn == 0);  // off by default (docs/frontend.md section 15)
+    CHECK(RefineParams{}.max_half_window == 10);
+    RefineParams p;
+    p.window_noise_ref_dn = 2.75;  // what section 15 measured
+    auto h_at = [&](double noise) { RefineParams q = p; q.noise_dn = noise; return noise_half_window(q); };
+    CHECK(h_at(0) == 5);     // no noise estimate: half_window
+    CHECK(h_at(1.6) == 5);   // never below half_window (the recorded MH_01)
+    CHECK(h_at(2.97) == 5);  // the renders' normal noise: 5 * 2.97 / 2.75 = 5.4
+    CHECK(h_at(4.0) == 7);   // 7.27
+    CHECK(h_at(4.94) == 9);  // 8.98: the dark renders, the recorded MH_01's low-light variant
+    CHECK(h_at(6.0) == 10);  // 10.9, clamped at max_half_window
+    CHECK(h_at(50) == 10);
+    RefineParams fixed = p;
+    fixed.window_noise_ref_dn = 0;
+    fixed.noise_dn = 6;
+    CHECK(noise_half_window(fixed) == 5);
+    RefineParams wide = p;  // a half_window above max_half_window is kept
+    wide.half_window = 12;
+    wide.noise_dn = 1;
+    CHECK(noise_half_window(wide) == 12);
+    CHECK_THROWS_WITH(RefinedFlow<FixedFlow>(FixedFlow{}, [] { RefineParams b; b.window_noise_ref_dn = -1; return b; }()),
+                      doctest::Contains("window_noise_ref_dn must be >= 0"));
+    CHECK_THROWS_WITH(RefinedFlow<FixedFlow>(FixedFlow{}, [] { RefineParams b; b.max_half_window = 0; return b; }()),
+                      doctest::Contains("max_half_window in [1, 50]"));
+
+    const Eigen::Vector2d truth(2.37, -1.62);
+    cv::RNG rng(7);
+    const cv::Mat a = noisy_render(corners, 0, 0, 0.25, 6.0, rng), b = noisy_render(corners, truth.x(), truth.y(), 0.25, 6.0, rng);
+    const RefineImage A(a), B(b);
+    RefineParams small;
+    small.window_noise_ref_dn = 2.75;  // (refine_point takes half_window as given)
+    small.noise_dn = std::sqrt(0.5 * (std::pow(estimate_noise_dn(a), 2) + std::pow(estimate_noise_dn(b), 2)));
+    RefineParams grown = small;
+    grown.half_window = noise_half_window(small);
+    CHECK(grown.half_window == 10);
+    int pass_small = 0, pass_grown = 0;
+    double err_small = 0, err_grown = 0;
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 10; ++i) {
+        const Eigen::Vector2d q(20 + 12 * i, 20 + 14 * j), d0 = truth + Eigen::Vector2d(0.5, 0.4);
+        const RefineResult r0 = refine_point(A, B, q, d0, small), r1 = refine_point(A, B, q, d0, grown);
+        if (r0.outcome == RefineOutcome::refined) err_small += (r0.d - truth).norm(), ++pass_small;
+        if (r1.outcome == RefineOutcome::refined) err_grown += (r1.d - truth).norm(), ++pass_grown;
+      }
+    err_small /= std::max(pass_small, 1);
+    err_grown /= std::max(pass_grown, 1);
+    MESSAGE("6 DN, quarter contrast: 11x11 accepts " << pass_small << " of 60 (mean error " << err_small << " px), 21x21 "
+                                                     << pass_grown << " (" << err_grown << " px)");
+    CHECK(pass_grown >= pass_small);
+    CHECK(err_grown < 0.75 * err_small);
+    SUBCASE("RefinedFlow uses the grown patch, and the frame's half_window says so") {
+      FixedFlow base;
+      base.d = (truth + Eigen::Vector2d(0.5, 0.4)).cast<float>();
+      RefinedFlow<FixedFlow> flow(base, p);
+      flow.reset(a);
+      const std::vector<Eigen::Vector2f> q{{40, 48}, {80, 62}, {116, 90}};
+      std::vector<Eigen::Vector2f> out(3);
+      std::vector<std::uint8_t> ok(3);
+      flow.track(b, q, out, ok);
+      CHECK(flow.frame_params().half_window == 10);
+      for (std::size_t i = 0; i < q.size(); ++i) {
+        const RefineResult r = refine_point(A, B, q[i].cast<double>(), base.d.cast<double>(), grown);
         CHECK(out[i] == (r.outcome == RefineOutcome::refined ? r.d.cast<float>() : base.d));
       }
     }

@@ -30,6 +30,8 @@
 // flat for more than anchor.max_flat_frames consecutive frames is lost as well, unless more than
 // anchor.max_drop_fraction of the frame's tracked points are flat, however long (a textureless scene,
 // or a frame gone dark: the flow's estimate is all there is).
+// An anchor patch keeps the size it was sampled at (RefineParams::window_noise_ref_dn, off by default,
+// grows the patch in noisy frames) and is aligned at that size.
 // When the anchor no longer aligns (the view changed too much: perspective, scale, occlusion), the
 // track is re-anchored on its current patch in the next image at d1, and the correction starts again
 // from there. A track is recognized from call to call by its position: a query equal, bit for bit, to
@@ -43,6 +45,7 @@
 #include <opencv2/core.hpp>
 
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <unordered_map>
@@ -90,6 +93,9 @@ struct AnchorParams {
   /// above this; else the held warp's alignment (displacement, gain and offset only) is used. 4 is about
   /// F's 99 % quantile at 11x11 patches (4.8 for k = 2, 3.5 for k = 4); 0: the warp always.
   double warp_min_f = 4.0;
+  /// Anchor patches sampled at the frame's patch size (RefineParams::window_noise_ref_dn: grown in noisy
+  /// frames) like the frame-to-frame step's; false: at RefineParams::half_window whatever the noise.
+  bool grow_window = true;
 };
 
 /// Per frame: how many tracked points the anchor corrected, how many were re-anchored, how many new.
@@ -126,9 +132,11 @@ class AnchoredFlow {
     refined_.track(next, queries, flow, ok);    // Base's step, refined frame to frame
     const RefineImage& cur = refined_.image();
     stats_ = {};
-    RefineParams ap = refined_.frame_params();  // noise_dn as the step used it
+    RefineParams ap = refined_.frame_params();  // noise_dn and half_window as the step used them
     ap.max_correction_px = anchor_.max_correction_px;
     ap.min_ncc = anchor_.min_ncc;
+    RefineParams sp = refine_;  // new anchors: at this frame's patch size, or the configured one
+    if (anchor_.grow_window) sp.half_window = ap.half_window;
     std::unordered_map<std::uint64_t, Track> next_tracks;
     next_tracks.reserve(queries.size());
     double corrected = 0;
@@ -159,8 +167,8 @@ class AnchoredFlow {
       }
       if (!aligned) {  // a new track (or one without an anchor), or the view moved on: anchor (again)
         auto anchor_new = [&] {  // on this frame at the estimate for a track that had one, else on the previous
-          const bool have = had_anchor ? sample_template(cur, q + d, refine_, t.T) == RefineOutcome::refined
-                                       : sample_template(prev, q, refine_, t.T) == RefineOutcome::refined;
+          const bool have = had_anchor ? sample_template(cur, q + d, sp, t.T) == RefineOutcome::refined
+                                       : sample_template(prev, q, sp, t.T) == RefineOutcome::refined;
           if (!have) t.T.resize(0);
         };
         // A point the veto may keep: with veto_keeps_anchor a track that had an anchor keeps it (and its
@@ -214,6 +222,9 @@ class AnchoredFlow {
   /// The frame-to-frame refinement's outcomes (RefinedFlow's) and the anchor's, for the last frame.
   const RefineStats& last_stats() const { return refined_.last_stats(); }
   const AnchorStats& anchor_stats() const { return stats_; }
+  /// The parameters the last frame's alignments used (RefinedFlow::frame_params: the estimated noise and
+  /// the patch size it gives; an anchor sampled at another size is aligned at its own).
+  const RefineParams& frame_params() const { return refined_.frame_params(); }
   Base& base() { return refined_.base(); }
   const Base& base() const { return refined_.base(); }
 
@@ -225,7 +236,8 @@ class AnchoredFlow {
   /// The anchor's alignment: translation alone (align_template), or with the warp (A carried in and
   /// out) where it explains the patch significantly better than the held warp (warp_min_f).
   RefineResult align_anchor(const Eigen::VectorXd& T, const RefineImage& cur, const Eigen::Vector2d& q,
-                            const Eigen::Vector2d& d, Eigen::Matrix2d& A, const RefineParams& ap) {
+                            const Eigen::Vector2d& d, Eigen::Matrix2d& A, RefineParams ap) {
+    ap.half_window = template_half_window(T);  // the size it was sampled at (RefineParams::window_noise_ref_dn)
     if (anchor_.warp == PatchWarp::translation) return align_template(T, cur, q, d, ap);
     Eigen::Matrix2d A_w = A, A_h = A;
     const RefineResult rw = align_template_warped(T, cur, q, d, A_w, anchor_.warp, ap, anchor_.max_warp_scale);
@@ -249,6 +261,11 @@ class AnchoredFlow {
       }
     }
     return rh;
+  }
+  /// The half size h of a square template of (2h+1)^2 samples.
+  static int template_half_window(const Eigen::VectorXd& T) {
+    const int side = static_cast<int>(std::lround(std::sqrt(static_cast<double>(T.size()))));
+    return (side - 1) / 2;
   }
   /// A pixel position's identity: its two floats' bits.
   static std::uint64_t key(const Eigen::Vector2f& p) {

@@ -90,7 +90,29 @@ struct RefineParams {
   /// at or under KLT's ATE against 26; the recorded MH_01 30 s with auto-exposure jumps 0.0221 m against
   /// 0.0093): not the default.
   double min_inside_fraction = 1.0;
+  /// With window_noise_ref_dn > 0 the patch grows with the noise (noise_dn > 0, estimated per frame or
+  /// given): RefinedFlow and AnchoredFlow use, for a frame whose noise is sigma = noise_dn,
+  ///   h = clamp(round(half_window sigma / window_noise_ref_dn), half_window, max_half_window)
+  /// A translation's noise-limited standard deviation falls like sigma / sqrt(patch pixels), so a patch
+  /// side growing in proportion to sigma keeps the precision a (2 half_window + 1)^2 patch has at
+  /// window_noise_ref_dn. Measured with 2.75 DN (docs/frontend.md section 15: the renders' noise is
+  /// 2.0-3.2 DN, 3.7-5.7 in their dark presets and in the recorded MH_01's low-light variant): the
+  /// dark renders' step error falls by a quarter, but the tracks' error tails after 20 frames grow and
+  /// the odometry gains on some dark runs and loses on others, so 0 (half_window always) is the
+  /// default. refine_point and align_template take half_window as given.
+  double window_noise_ref_dn = 0;
+  int max_half_window = 10;  ///< the largest half size window_noise_ref_dn may choose
 };
+
+/// The patch half size RefineParams' noise rule gives for a frame with noise p.noise_dn (DN):
+/// clamp(round(half_window noise_dn / window_noise_ref_dn), half_window, max(half_window, max_half_window)),
+/// or half_window when either is 0.
+inline int noise_half_window(const RefineParams& p) {
+  if (!(p.window_noise_ref_dn > 0) || !(p.noise_dn > 0)) return p.half_window;
+  const double h = std::round(p.half_window * p.noise_dn / p.window_noise_ref_dn);
+  const int hmax = std::max(p.half_window, p.max_half_window);
+  return h >= hmax ? hmax : std::max(p.half_window, static_cast<int>(h));
+}
 
 /// Why a point's refinement was or was not used (counted per frame in RefineStats).
 enum class RefineOutcome : std::uint8_t {
@@ -474,6 +496,8 @@ class RefinedFlow {
       : base_(std::move(base)), params_(params), frame_params_(params) {
     require(params.half_window >= 1 && params.max_iterations >= 1 && params.max_correction_px > 0,
             "RefinedFlow: half_window and max_iterations must be >= 1 and max_correction_px > 0");
+    require(params.window_noise_ref_dn >= 0 && params.max_half_window >= 1 && params.max_half_window <= 50,
+            "RefinedFlow: window_noise_ref_dn must be >= 0 and max_half_window in [1, 50]");
     require(params.min_inside_fraction > 0 && params.min_inside_fraction <= 1,
             "RefinedFlow: min_inside_fraction must be in (0, 1], got " + std::to_string(params.min_inside_fraction));
     RefineImage::check_smooth_sigma("RefinedFlow", params.smooth_sigma_px);
@@ -496,6 +520,7 @@ class RefinedFlow {
       cur.noise_dn = estimate_noise_dn(next);
       params.noise_dn = noise_gain_ * std::sqrt(0.5 * (prev_.noise_dn * prev_.noise_dn + cur.noise_dn * cur.noise_dn));
     }
+    params.half_window = noise_half_window(params);
     frame_params_ = params;
     stats_ = {};
     outcomes_.assign(queries.size(), RefineOutcome::not_tracked);
@@ -532,7 +557,8 @@ class RefinedFlow {
   /// Each query's outcome in the last track() call (index-aligned with its queries).
   std::span<const RefineOutcome> last_outcomes() const { return outcomes_; }
   const RefineParams& params() const { return params_; }
-  /// The parameters the last track() call used (params() with noise_dn estimated, if asked).
+  /// The parameters the last track() call used (params() with noise_dn estimated, if asked, and the
+  /// half_window noise_half_window gives for it).
   const RefineParams& frame_params() const { return frame_params_; }
   /// The last image given to reset() or track(), prepared for refinement.
   const RefineImage& image() const { return prev_; }
