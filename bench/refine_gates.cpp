@@ -13,7 +13,10 @@
 // docs/frontend.md section 4). Each variant of the gates then refines that estimate on the noisy pair.
 // Printed per variant: the outcomes, and the error of the accepted points against the reference
 // (median, 90th percentile; the reference's own error is ~0.07 px on clean images). The rejected
-// points keep the estimate (PX px off).
+// points keep the estimate (PX px off); `diverged` is split into the iterations that did not settle
+// and those that settled on a gain under min_gain. Last, VINS-Mono's KLT (CLAHE, 21x21, 3 levels) on the
+// noisy pair, its error against the same reference at the points the default gates accept and at those
+// they refuse.
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -108,6 +111,16 @@ int main(int argc, char** argv) {
       p.min_ncc = -1;
       variants.push_back({"absolute, no NCC gate", p, false});
     }
+    {
+      RefineParams p;
+      p.max_iterations = 30;
+      variants.push_back({"noise-relative, 30 iterations", p, true});
+    }
+    {
+      RefineParams p;
+      p.min_gain = 0.1;
+      variants.push_back({"noise-relative, gain >= 0.1", p, true});
+    }
     for (const int h : {7, 10}) {
       RefineParams p;
       p.half_window = h;
@@ -115,9 +128,15 @@ int main(int argc, char** argv) {
     }
     struct Tally {
       int outcomes[7] = {};
+      int not_converged = 0, low_gain = 0;  // of the diverged: the iterations did not settle; settled, gain < min_gain
       std::vector<double> err;
     };
     std::vector<Tally> tally(variants.size());
+    // KLT (VINS-Mono's: CLAHE, 21x21, 3 levels) on the noisy pair, its error against the reference, apart for
+    // the points the default gates accept and those they do not
+    std::vector<double> klt_err_accepted, klt_err_refused;
+    int klt_lost_accepted = 0, klt_lost_refused = 0;
+    const cv::Ptr<cv::CLAHE> clahe = cv::createCLAHE(3.0, cv::Size(8, 8));
     std::mt19937 rng(seed);
     std::normal_distribution<double> offset(0.0, perturb);
     double noise_clean = 0, noise_noisy = 0;
@@ -135,6 +154,13 @@ int main(int argc, char** argv) {
       std::vector<float> err;
       cv::calcOpticalFlowPyrLK(c0, c1, corners, next, status, err, cv::Size(21, 21), 3);
       const flow::RefineImage C0(c0), C1(c1), N0(n0), N1(n1);
+      cv::Mat e0, e1;
+      clahe->apply(n0, e0);
+      clahe->apply(n1, e1);
+      std::vector<cv::Point2f> next_noisy;
+      std::vector<std::uint8_t> status_noisy;
+      std::vector<float> err_noisy;
+      cv::calcOpticalFlowPyrLK(e0, e1, corners, next_noisy, status_noisy, err_noisy, cv::Size(21, 21), 3);
       for (std::size_t i = 0; i < corners.size(); ++i) {
         if (!status[i]) continue;
         const Eigen::Vector2d p(corners[i].x, corners[i].y), d_klt(next[i].x - corners[i].x, next[i].y - corners[i].y);
@@ -147,7 +173,18 @@ int main(int argc, char** argv) {
           if (variants[v].noise) rp.noise_dn = std::sqrt(0.5 * (s0 * s0 + s1 * s1));
           const flow::RefineResult r = flow::refine_point(N0, N1, p, d0, rp);
           ++tally[v].outcomes[static_cast<int>(r.outcome)];
+          if (r.outcome == RefineOutcome::diverged) {
+            if (!r.converged) ++tally[v].not_converged;
+            else if (r.gain < rp.min_gain) ++tally[v].low_gain;
+          }
           if (r.outcome == RefineOutcome::refined) tally[v].err.push_back((r.d - ref.d).norm());
+          if (v == 1) {  // the default
+            const bool accepted = r.outcome == RefineOutcome::refined;
+            if (!status_noisy[i]) ++(accepted ? klt_lost_accepted : klt_lost_refused);
+            else
+              (accepted ? klt_err_accepted : klt_err_refused)
+                  .push_back((Eigen::Vector2d(next_noisy[i].x - corners[i].x, next_noisy[i].y - corners[i].y) - ref.d).norm());
+          }
         }
       }
     }
@@ -155,14 +192,19 @@ int main(int argc, char** argv) {
                 clean.root.c_str(), noisy.root.c_str(), pairs, step, last + 1, points);
     std::printf("estimated noise (estimate_noise_dn, mean): clean %.2f DN, noisy %.2f DN; estimates %.2f px off per axis\n\n",
                 pairs ? noise_clean / pairs : 0.0, pairs ? noise_noisy / pairs : 0.0, perturb);
-    std::printf("| gates | accepted | outside | flat | diverged | moved too far | low NCC | accepted error median (p90) px |\n");
+    std::printf("| gates | accepted | outside | flat | diverged (not settled, gain low) | moved too far | low NCC | accepted error median (p90) px |\n");
     std::printf("|---|---|---|---|---|---|---|---|\n");
     for (std::size_t v = 0; v < variants.size(); ++v) {
       const int* o = tally[v].outcomes;
-      std::printf("| %s | %d (%.0f %%) | %d | %d | %d | %d | %d | %.3f (%.3f) |\n", variants[v].name, o[0],
-                  points ? 100.0 * o[0] / points : 0.0, o[2], o[3], o[4], o[5], o[6], quantile(tally[v].err, 0.5),
+      std::printf("| %s | %d (%.0f %%) | %d | %d | %d (%d, %d) | %d | %d | %.3f (%.3f) |\n", variants[v].name, o[0],
+                  points ? 100.0 * o[0] / points : 0.0, o[2], o[3], o[4], tally[v].not_converged, tally[v].low_gain, o[5], o[6],
+                  quantile(tally[v].err, 0.5),
                   quantile(tally[v].err, 0.9));
     }
+    std::printf("\nKLT on the noisy pair (CLAHE, 21x21, 3 levels), error against the reference, median (p90) px: at the "
+                "points the default gates accept %.3f (%.3f), %d lost; at those they refuse %.3f (%.3f), %d lost\n",
+                quantile(klt_err_accepted, 0.5), quantile(klt_err_accepted, 0.9), klt_lost_accepted,
+                quantile(klt_err_refused, 0.5), quantile(klt_err_refused, 0.9), klt_lost_refused);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "refine_gates: %s\n", e.what());
     return 1;

@@ -200,6 +200,9 @@ struct RefineResult {
   double residual_ss = 0;
   int samples = 0;  ///< the patch samples inside both images that the result used (all, away from the border)
   int iterations = 0;
+  /// The iterations met the convergence test (RefineParams::epsilon_px / noise_dn); a `diverged` result
+  /// with converged true failed the gain or warp plausibility instead (its gain is the fitted one).
+  bool converged = false;
   RefineOutcome outcome = RefineOutcome::diverged;
 };
 
@@ -396,8 +399,12 @@ RefineResult align_warped(const Eigen::VectorXd& T, const RefineImage& next, con
   }
   if (!converged || !(alpha >= params.min_gain && alpha <= params.max_gain) || !warp_ok) {
     res.outcome = RefineOutcome::diverged;
+    res.converged = converged;
+    res.gain = alpha;  // (d stays d0)
+    res.offset = beta;
     return res;
   }
+  res.converged = true;
   if ((d - d0).norm() > params.max_correction_px) {
     res.outcome = RefineOutcome::moved_too_far;
     return res;
