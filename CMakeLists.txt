@@ -23,15 +23,49 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(nanoflann REQUIRED)
 
-# --- the library: header-only -------------------------------------------------------------------
+# --- the library: header-only, one INTERFACE target per folder of include/roft ------------------
+# roft::<module> (target roft_lib_<module>) carries only what the module's headers include: the
+# modules below it and its own packages (tests/check_module_deps.py checks every header's includes
+# against this table; header.self_contained compiles every header alone against its module's
+# target). roft::roft is all of them.
+set(ROFT_MODULES "")
+function(roft_module name)
+  cmake_parse_arguments(M "" "" "MODULES;LIBRARIES" ${ARGN})
+  add_library(roft_lib_${name} INTERFACE)
+  add_library(roft::${name} ALIAS roft_lib_${name})
+  set_target_properties(roft_lib_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(roft_lib_${name} INTERFACE
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_features(roft_lib_${name} INTERFACE cxx_std_20)
+  list(TRANSFORM M_MODULES PREPEND roft_lib_ OUTPUT_VARIABLE _mods)
+  target_link_libraries(roft_lib_${name} INTERFACE ${_mods} ${M_LIBRARIES})
+  set(ROFT_MODULES ${ROFT_MODULES} ${name} PARENT_SCOPE)
+  set(ROFT_MODULE_DEPS_${name} "${M_MODULES}" PARENT_SCOPE)
+  set(ROFT_MODULE_LIBS_${name} "${M_LIBRARIES}" PARENT_SCOPE)
+endfunction()
+roft_module(core LIBRARIES Eigen3::Eigen OpenMP::OpenMP_CXX)
+roft_module(camera MODULES core LIBRARIES Eigen3::Eigen)
+roft_module(io MODULES core camera LIBRARIES Eigen3::Eigen nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
+roft_module(raft MODULES core io LIBRARIES Eigen3::Eigen nanoflann::nanoflann OpenMP::OpenMP_CXX)
+roft_module(flow MODULES core io raft LIBRARIES Eigen3::Eigen opencv_core opencv_imgproc opencv_video)
+roft_module(frontend MODULES core camera flow LIBRARIES Eigen3::Eigen nanoflann::nanoflann opencv_core opencv_imgproc opencv_calib3d)
+roft_module(estimator MODULES core io frontend LIBRARIES Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)
+roft_module(eval MODULES core io LIBRARIES Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs)
+roft_module(sim MODULES core camera io estimator LIBRARIES Eigen3::Eigen nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs)
+roft_module(pipeline MODULES core frontend estimator LIBRARIES opencv_core)
 add_library(roft INTERFACE)
 add_library(roft::roft ALIAS roft)
-target_include_directories(roft INTERFACE
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_compile_features(roft INTERFACE cxx_std_20)
-target_link_libraries(roft INTERFACE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json nanoflann::nanoflann
-                      opencv_core opencv_imgproc opencv_imgcodecs opencv_video opencv_calib3d Ceres::ceres)
+list(TRANSFORM ROFT_MODULES PREPEND roft_lib_ OUTPUT_VARIABLE _roft_module_targets)
+target_link_libraries(roft INTERFACE ${_roft_module_targets})
+# The table, for tests/check_module_deps.py: "module: modules | libraries" per line.
+set(_roft_table "")
+foreach(m IN LISTS ROFT_MODULES)
+  list(JOIN ROFT_MODULE_DEPS_${m} " " _mods)
+  list(JOIN ROFT_MODULE_LIBS_${m} " " _libs)
+  string(APPEND _roft_table "${m}: ${_mods} | ${_libs}\n")
+endforeach()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/roft_modules.txt "${_roft_table}")
 
 # Flags for roft's own binaries (users choose their own). GCC 12 reports false
 # -Wmaybe-uninitialized warnings inside its AVX-512 intrinsics when inlining Eigen 3.4 kernels,
@@ -47,7 +81,7 @@ if(ROFT_SANITIZE)  # every finding is fatal (-fno-sanitize-recover), so a test w
   target_link_options(roft_build_flags INTERFACE ${_roft_san})
 endif()
 
-install(TARGETS roft EXPORT roftTargets)
+install(TARGETS roft ${_roft_module_targets} EXPORT roftTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set(ROFT_INSTALL_WEIGHTSDIR ${CMAKE_INSTALL_DATADIR}/roft/weights)
 install(FILES weights/raft-small.safetensors weights/README.md weights/LICENSE-RAFT.txt

@@ -9,6 +9,39 @@ set(ROFT_PYTHON /usr/bin/python3)
 # bench/experiment.py's report arithmetic (the head-to-head counts of docs/results.md) on fabricated runs.
 add_test(NAME bench.experiment.report COMMAND ${ROFT_PYTHON} ${PROJECT_SOURCE_DIR}/bench/test_experiment.py)
 
+# The layering (issue 20): every header's includes against its module's declared modules and packages
+# (CMakeLists.txt's roft_module table), and every header compiled alone, twice included, against its
+# module's target only (one object library per module, built with the tests: a header that leans on
+# its includer, or a package its module does not link, fails the build).
+add_test(NAME header.module_deps
+         COMMAND ${ROFT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_module_deps.py ${PROJECT_SOURCE_DIR}/include
+                 ${PROJECT_BINARY_DIR}/roft_modules.txt)
+set_tests_properties(header.module_deps PROPERTIES PASS_REGULAR_EXPRESSION "headers in 10 modules, 0 violations")
+file(GLOB_RECURSE _roft_headers RELATIVE ${PROJECT_SOURCE_DIR}/include/roft CONFIGURE_DEPENDS
+     ${PROJECT_SOURCE_DIR}/include/roft/*.hpp)
+set(_header_checks "")
+foreach(m IN LISTS ROFT_MODULES)
+  set(_tus "")
+  foreach(h IN LISTS _roft_headers)
+    string(REGEX MATCH "^[^/]+" _first "${h}")
+    get_filename_component(_stem "${h}" NAME_WE)
+    if(_first STREQUAL m OR h STREQUAL "${m}.hpp")
+      string(REPLACE "/" "__" _tu "${h}")
+      set(_tu ${CMAKE_CURRENT_BINARY_DIR}/header_check/${_tu}.cpp)
+      file(CONFIGURE OUTPUT ${_tu} CONTENT "#include \"roft/${h}\"\n#include \"roft/${h}\"\n")
+      list(APPEND _tus ${_tu})
+    endif()
+  endforeach()
+  if(_tus)
+    add_library(roft_header_check_${m} OBJECT ${_tus})
+    target_link_libraries(roft_header_check_${m} PRIVATE roft::${m})
+    target_compile_options(roft_header_check_${m} PRIVATE -O0)
+    list(APPEND _header_checks roft_header_check_${m})
+  endif()
+endforeach()
+add_custom_target(roft_header_checks DEPENDS ${_header_checks})
+add_test(NAME header.self_contained COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target roft_header_checks)
+
 # PyTorch-backed tests: ON requires Debian's python3-torch, AUTO uses it when present.
 if(ROFT_TORCH_TESTS STREQUAL "AUTO")
   execute_process(COMMAND ${ROFT_PYTHON} -c "import torch, torchvision" RESULT_VARIABLE _torch_rc

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include "../numerical_jacobian.hpp"
@@ -43,9 +44,19 @@ cv::Vec4d dist_coeffs(const PinholeRadtan<double>& c) {
 }  // namespace
 
 static_assert(camera::CameraModel<PinholeRadtan<ceres::Jet<double, 3>>>);
+// camera.hpp recognizes ceres::Jet without including Ceres (camera::DualNumber), nested ones too.
+static_assert(camera::DualNumber<ceres::Jet<double, 3>> && !camera::DualNumber<double>);
+static_assert(std::is_same_v<camera::real_t<ceres::Jet<ceres::Jet<float, 2>, 3>>, float>);
+static_assert(std::is_same_v<camera::real_t<double>, double>);
 static_assert(camera::CameraModel<PinholeRadtan<ceres::Jet<double, 8>>>);
 
 TEST_SUITE("camera") {
+  TEST_CASE("value_of reads the value part of a dual number, nested or not") {
+    using J2 = ceres::Jet<double, 2>;
+    CHECK(camera::value_of(J2(1.25, 0)) == 1.25);
+    CHECK(camera::value_of(ceres::Jet<J2, 3>(J2(-2.5, 1))) == -2.5);
+    CHECK(camera::value_of(0.5f) == 0.5);
+  }
   TEST_CASE_TEMPLATE("pinhole-radtan battery: pixel and point round trips, behind the camera", F, EurocRadtan<double>,
                      EurocRadtan<float>, UmaCam2Radtan<double>, UmaCam2Radtan<float>) {
     test::cam::check_pixel_round_trip<F>();

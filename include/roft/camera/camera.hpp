@@ -15,12 +15,11 @@
 // run time with CameraModelKind (see calibration_yaml.hpp: detect_camera_model).
 #pragma once
 
-#include <ceres/jet.h>
-
 #include <Eigen/Core>
 
 #include <concepts>
 #include <string>
+#include <type_traits>
 
 namespace roft::camera {
 
@@ -38,14 +37,23 @@ inline const char* to_string(CameraModelKind k) {
   return "?";
 }
 
-/// The real number type under a scalar: T for ceres::Jet<T, N>, the scalar itself otherwise.
+/// A dual number of automatic differentiation, duck-typed: a value part `a` and an Eigen vector of
+/// derivatives `v` (ceres::Jet<T, N>; roft::camera does not include Ceres, so a user of the models
+/// alone does not need it).
+template <class S>
+concept DualNumber = requires(const S& s) {
+  s.a;
+  { s.v.size() } -> std::convertible_to<Eigen::Index>;
+};
+
+/// The real number type under a scalar: T for a dual number on T (ceres::Jet<T, N>), the scalar itself otherwise.
 template <class S>
 struct RealOf {
   using type = S;
 };
-template <class T, int N>
-struct RealOf<ceres::Jet<T, N>> {
-  using type = T;
+template <DualNumber S>
+struct RealOf<S> {
+  using type = typename RealOf<std::remove_cvref_t<decltype(std::declval<const S&>().a)>>::type;
 };
 template <class S>
 using real_t = typename RealOf<S>::type;
@@ -54,8 +62,8 @@ using real_t = typename RealOf<S>::type;
 /// which must not depend on derivative parts.
 inline double value_of(double s) { return s; }
 inline double value_of(float s) { return static_cast<double>(s); }
-template <class T, int N>
-double value_of(const ceres::Jet<T, N>& s) {
+template <DualNumber S>
+double value_of(const S& s) {
   return value_of(s.a);
 }
 
