@@ -95,11 +95,8 @@ struct RefineParams {
   ///   h = clamp(round(half_window sigma / window_noise_ref_dn), half_window, max_half_window)
   /// A translation's noise-limited standard deviation falls like sigma / sqrt(patch pixels), so a patch
   /// side growing in proportion to sigma keeps the precision a (2 half_window + 1)^2 patch has at
-  /// window_noise_ref_dn. Measured with 2.75 DN (docs/frontend.md section 15: the renders' noise is
-  /// 2.0-3.2 DN, 3.7-5.7 in their dark presets and in the recorded MH_01's low-light variant): the
-  /// dark renders' step error falls by a quarter, but the tracks' error tails after 20 frames grow and
-  /// the odometry gains on some dark runs and loses on others, so 0 (half_window always) is the
-  /// default. refine_point and align_template take half_window as given.
+  /// window_noise_ref_dn. 0 (the default): half_window always; docs/frontend.md section 15 measures
+  /// 2.75 DN. refine_point and align_template take half_window as given.
   double window_noise_ref_dn = 0;
   int max_half_window = 10;  ///< the largest half size window_noise_ref_dn may choose
 };
