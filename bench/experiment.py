@@ -80,6 +80,8 @@ TRACKERS = {
     # 2.75 DN, docs/frontend.md section 15), and the same for the frame-to-frame step only, the anchors 11x11
     "raft-grown": ["--tracker", "raft", "--refine-window-noise", "2.75"],
     "raft-grownstep": ["--tracker", "raft", "--refine-window-noise", "2.75", "--refine-anchor-window", "fixed"],
+    # the default keeping the points no alignment accepts (their flow's estimate), as KLT keeps its tracks
+    "raft-nodrop": ["--tracker", "raft", "--refine", "anchor"],
     "klt": ["--tracker", "klt"],
 }
 LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracked", "raft-flatkept": "RAFT (roft), flat tracks kept",
@@ -88,7 +90,7 @@ LABELS = {"raft": "RAFT (roft)", "raft-nohold": "RAFT (roft), every frame tracke
           "raft-translation": "RAFT (roft), translated anchors", "raft-affine-always": "RAFT (roft), affine anchors, no F test",
           "raft-similarity": "RAFT (roft), similarity anchors", "raft-border": "RAFT (roft), border patches", "raft-vetokeep": "RAFT (roft), veto keeps anchors",
           "raft-published": "RAFT (roft), published images only", "raft-grown": "RAFT (roft), grown patches",
-          "raft-grownstep": "RAFT (roft), grown step patches", "klt": "KLT"}
+          "raft-grownstep": "RAFT (roft), grown step patches", "raft-nodrop": "RAFT (roft), no drop", "klt": "KLT"}
 
 # What each tracker is, for the report's header (only the trackers of a run are described).
 DESCRIPTIONS = {
@@ -120,6 +122,7 @@ DESCRIPTIONS = {
                   "2.75 DN up to 21 (`--refine-window-noise 2.75`)",
     "raft-grownstep": "raft-grown with only the frame-to-frame step's patch grown, the anchor patches 11x11 "
                       "(`--refine-anchor-window fixed`)",
+    "raft-nodrop": "the default keeping a point neither alignment accepts, at the flow's estimate (`--refine anchor`)",
     "klt": "VINS-Mono's front end with VINS-Mono's parameters (CLAHE, 21x21 pyramidal LK, fundamental-matrix RANSAC)",
 }
 assert set(DESCRIPTIONS) == set(TRACKERS) == set(LABELS), "every tracker needs a label and a description"
