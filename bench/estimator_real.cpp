@@ -34,6 +34,7 @@
 #include "../examples/common/logging.hpp"
 #include "../examples/common/progress.hpp"
 #include "roft/camera/calibration_yaml.hpp"
+#include "roft/estimator/params_from_config.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/eval/interpolate_pose.hpp"
 #include "roft/frontend.hpp"
@@ -65,7 +66,7 @@ struct EstimatorOptions {
 
 template <class Tracker>
 Run run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, int frames, const EstimatorOptions& opt) {
-  estimator::EstimatorParams params = estimator::EstimatorParams::from_config(cfg);
+  estimator::EstimatorParams params = estimator::params_from_config(cfg);
   params.features.reanchor = opt.reanchor;
   params.init_all_frames = opt.init_all_frames;
   estimator::SlidingWindow<10> sw(params);

@@ -42,6 +42,7 @@
 #include "../examples/common/hold_option.hpp"
 #include "../examples/common/logging.hpp"
 #include "../examples/common/refine_options.hpp"
+#include "roft/estimator/params_from_config.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/eval/evaluate.hpp"
 #include "roft/eval/trajectory_file.hpp"
@@ -212,7 +213,7 @@ struct MinuteStats {
 template <class Tracker>
 int run(Tracker& tracker, const Options& o, const io::VinsConfig& cfg, const sim::Scenario& scen,
         const sim::Trajectory& lap, const sim::Renderer<Camera>& renderer, const LapCache& cache, int per_lap) {
-  estimator::EstimatorParams params = estimator::EstimatorParams::from_config(cfg);
+  estimator::EstimatorParams params = estimator::params_from_config(cfg);
   estimator::SlidingWindow<10> est(params);
   pipeline::OdometryParams op;
   op.publish_hz = cfg.freq;

@@ -99,6 +99,7 @@
 #include "common/refine_options.hpp"
 #include "common/stop_signal.hpp"
 #include "common/warnings.hpp"
+#include "roft/estimator/params_from_config.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/eval/evaluate.hpp"
 #include "roft/eval/plot.hpp"
@@ -225,7 +226,7 @@ struct Result {
 
 template <class Tracker>
 Result run(Tracker& raw_tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg, const Options& o) {
-  estimator::EstimatorParams params = estimator::EstimatorParams::from_config(cfg);
+  estimator::EstimatorParams params = estimator::params_from_config(cfg);
   params.features.reanchor = o.reanchor;
   params.init_all_frames = o.init_all_frames;
   params.vision_gap_s = o.vision_gap_s;

@@ -1,10 +1,12 @@
-// A whole-pipeline user of the installed package: the odometry's header (tracker, estimator, Ceres), and a
+// A whole-pipeline user of the installed package: the window and the odometry (Ceres), and a
 // camera on ceres::Jet whose automatic derivative matches the model's analytic Jacobian.
 #include <ceres/jet.h>
 
 #include <cmath>
 #include <cstdio>
 
+#include <roft/camera/pinhole_radtan.hpp>
+#include <roft/estimator/sliding_window.hpp>
 #include <roft/pipeline/odometry.hpp>
 
 int main() {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "../test_support.hpp"
+#include "roft/estimator/sliding_window.hpp"
 
 using namespace roft;
 

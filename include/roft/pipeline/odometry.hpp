@@ -64,7 +64,7 @@
 
 #include "roft/core/error.hpp"
 #include "roft/core/measurements.hpp"
-#include "roft/estimator/sliding_window.hpp"
+#include "roft/estimator/window_types.hpp"
 #include "roft/frontend/feature_frame.hpp"
 
 namespace roft::pipeline {
