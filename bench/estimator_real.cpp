@@ -33,13 +33,14 @@
 #include "../examples/common/cli.hpp"
 #include "../examples/common/logging.hpp"
 #include "../examples/common/progress.hpp"
-#include "roft/camera/calibration_yaml.hpp"
 #include "roft/estimator/params_from_config.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/eval/interpolate_pose.hpp"
 #include "roft/frontend.hpp"
+#include "roft/io/calibration.hpp"
 #include "roft/io/euroc.hpp"
 #include "roft/io/vins_config.hpp"
+#include "roft/pipeline/tracker_choice.hpp"
 #include "roft/raft/model.hpp"
 
 using namespace roft;
@@ -103,12 +104,7 @@ int main(int argc, char** argv) {
   std::string dir, config = ROFT_SOURCE_DIR "/examples/config/euroc_mono_imu.yaml", flow = "klt", out;
   int frames = 1 << 30;
   EstimatorOptions opt;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
-      return argv[++i];
-    };
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
     if (s == "--config") config = value();
     else if (s == "--flow") flow = cli.choice<std::string>(s, value(), {{"klt", "klt"}, {"raft", "raft"}});
     else if (s == "--frames") frames = cli.integer(s, value(), 1);
@@ -120,7 +116,7 @@ int main(int argc, char** argv) {
     else if (s.rfind("--", 0) == 0) cli.usage_error("unknown option " + s);
     else if (dir.empty()) dir = s;
     else cli.usage_error("one sequence folder expected");
-  }
+  });
   if (dir.empty()) cli.usage_error("no sequence folder");
   try {
     const io::EurocDataset ds = io::read_euroc(dir, [] {
@@ -131,26 +127,12 @@ int main(int argc, char** argv) {
     require(!ds.groundtruth.empty(), dir + ": no ground truth");
     const io::VinsConfig cfg = io::read_vins_config(config);
     const Camera cam = cfg.camera<Camera>();
-    frontend::TrackerParams tp;
-    tp.max_cnt = cfg.max_cnt;
-    tp.min_dist = cfg.min_dist;
+    // KLT: VINS-Mono's front end; RAFT: the paper's tracker (RAFT-small at scale 0.5, 6 iterations,
+    // KD-tree rejector, no refinement).
+    const pipeline::TrackerChoice choice = flow == "klt" ? pipeline::TrackerChoice::klt()
+                                                         : pipeline::TrackerChoice::paper_raft(ROFT_SOURCE_DIR "/weights/raft-small.safetensors");
     Run r;
-    if (flow == "klt") {
-      tp.equalize = cfg.equalize;
-      frontend::FundamentalRansacParams fp;
-      fp.threshold_px = cfg.F_threshold;
-      frontend::FeatureTracker<flow::KltFlow, frontend::FundamentalRansacRejector, frontend::GfttDetector, Camera> t(
-          flow::KltFlow{}, frontend::FundamentalRansacRejector(fp), {}, cam, tp);
-      r = run(t, ds, cfg, frames, opt);
-    } else {
-      tp.equalize = false;
-      raft::VideoOptions vo;
-      vo.scale = 0.5f;
-      vo.iters = 6;
-      frontend::FeatureTracker<flow::RaftFlow<raft::RaftSmall>, frontend::KdTreeMotionRejector, frontend::GfttDetector, Camera> t(
-          flow::RaftFlow<raft::RaftSmall>(ROFT_SOURCE_DIR "/weights/raft-small.safetensors", vo), {}, {}, cam, tp);
-      r = run(t, ds, cfg, frames, opt);
-    }
+    pipeline::with_tracker(cfg, cam, choice, [&](auto& t) { r = run(t, ds, cfg, frames, opt); });
     for (const auto& e : r.events) {
       const char* kind[] = {"init failed", "initialized", "reset", "frame dropped"};
       std::printf("  event at %.3f s: %s: %s\n", 1e-9 * double(e.t_ns - ds.cameras[0].images[0].t_ns),

@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "../examples/common/cli.hpp"
 #include "roft/core/error.hpp"
 #include "roft/core/internal/quantile.hpp"
 #include "roft/flow/photometric_refinement.hpp"
@@ -54,11 +55,8 @@ cv::Mat read_gray(const std::string& path) {
   return m;
 }
 
-[[noreturn]] void usage(const std::string& msg) {
-  std::fprintf(stderr, "refine_gates: %s\nusage: refine_gates CLEAN_DIR NOISY_DIR [--step K] [--frames N] [--perturb PX] [--seed S]\n",
-               msg.c_str());
-  std::exit(2);
-}
+const examples::Cli cli("refine_gates",
+                        "usage: refine_gates CLEAN_DIR NOISY_DIR [--step K] [--frames N] [--perturb PX] [--seed S]\n");
 
 }  // namespace
 
@@ -67,25 +65,15 @@ int main(int argc, char** argv) {
   int step = 2, frames = 200;
   double perturb = 0.4;
   unsigned seed = 1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(s + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (s == "--step") step = std::stoi(value());
-      else if (s == "--frames") frames = std::stoi(value());
-      else if (s == "--perturb") perturb = std::stod(value());
-      else if (s == "--seed") seed = static_cast<unsigned>(std::stoul(value()));
-      else if (s.rfind("--", 0) == 0) usage("unknown option " + s);
-      else pos.push_back(s);
-    } catch (const std::logic_error&) {
-      usage(s + " expects a number, got '" + argv[i] + "'");
-    }
-  }
-  if (pos.size() != 2) usage("expected CLEAN_DIR and NOISY_DIR");
-  if (step < 1 || frames < 2 || !(perturb >= 0)) usage("--step must be >= 1, --frames >= 2, --perturb >= 0");
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
+    if (s == "--step") step = cli.integer(s, value(), 1);
+    else if (s == "--frames") frames = cli.integer(s, value(), 2);
+    else if (s == "--perturb") perturb = cli.number<double>(s, value(), 0.0, 100.0, "a perturbation in px in [0, 100]");
+    else if (s == "--seed") seed = static_cast<unsigned>(cli.integer(s, value(), 0));
+    else if (s.rfind("--", 0) == 0) cli.usage_error("unknown option " + s);
+    else pos.push_back(s);
+  });
+  if (pos.size() != 2) cli.usage_error("expected CLEAN_DIR and NOISY_DIR");
   try {
     io::ReadPolicy quiet;
     quiet.on_warning = [](const std::string&) {};

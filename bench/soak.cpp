@@ -39,9 +39,7 @@
 #include <vector>
 
 #include "../examples/common/cli.hpp"
-#include "../examples/common/hold_option.hpp"
 #include "../examples/common/logging.hpp"
-#include "../examples/common/refine_options.hpp"
 #include "roft/estimator/params_from_config.hpp"
 #include "roft/estimator/sliding_window.hpp"
 #include "roft/eval/evaluate.hpp"
@@ -50,6 +48,7 @@
 #include "roft/io/euroc.hpp"
 #include "roft/io/vins_config.hpp"
 #include "roft/pipeline/odometry.hpp"
+#include "roft/pipeline/tracker_choice.hpp"
 #include "roft/raft/model.hpp"
 #include "roft/sim/imu_synthesizer.hpp"
 #include "roft/sim/renderer.hpp"
@@ -373,12 +372,7 @@ int main(int argc, char** argv) {
   examples::init_logging(argv[0]);  // as roft_vio: Ceres' expected failed steps of the initialization are not printed
   examples::Cli cli("soak", kUsage);
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(a + " needs a value");
-      return argv[++i];
-    };
+  cli.parse(argc, argv, [&](const std::string& a, const auto& value) {
     if (a == "--tracker") o.tracker = cli.choice<std::string>(a, value(), {{"klt", "klt"}, {"raft", "raft"}});
     else if (a == "--minutes") o.minutes = cli.number<double>(a, value(), 0.01, 1e4, "minutes in [0.01, 10000]");
     else if (a == "--lap-s") o.lap_s = cli.number<double>(a, value(), 1, 3600, "seconds in [1, 3600]");
@@ -394,11 +388,8 @@ int main(int argc, char** argv) {
     else if (a == "--weights") o.weights = value();
     else if (a == "--cache") o.cache = value();
     else if (a == "--out") o.out = value();
-    else if (a == "-h" || a == "--help") {
-      std::printf("%s", kUsage);
-      return 0;
-    } else cli.usage_error("unknown option '" + a + "'");
-  }
+    else cli.usage_error("unknown option '" + a + "'");
+  });
   try {
     const sim::Scenario scen = sim::read_scenario(o.scenario);
     const double per_lap_d = o.lap_s * scen.camera_rate_hz;
@@ -436,29 +427,12 @@ int main(int argc, char** argv) {
                   std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count());
     }
 
-    frontend::TrackerParams tp;
-    tp.max_cnt = cfg.max_cnt;
-    tp.min_dist = cfg.min_dist;
-    frontend::FundamentalRansacParams fp;
-    fp.threshold_px = cfg.F_threshold;
-    if (o.tracker == "klt") {
-      tp.equalize = cfg.equalize;
-      frontend::FeatureTracker<flow::KltFlow, frontend::FundamentalRansacRejector, frontend::GfttDetector, Camera> t(
-          flow::KltFlow{}, frontend::FundamentalRansacRejector(fp), {}, cam, tp);
-      return run(t, o, cfg, scen, lap, renderer, cache, per_lap);
-    }
-    tp.equalize = false;
-    tp.hold_contrast_dn = examples::HoldOption{}.resolve(true);
-    raft::VideoOptions vo;  // roft_vio's defaults: scale 0.5, 6 iterations
-    vo.scale = 0.5f;
-    vo.iters = 6;
+    // roft_vio's default trackers (pipeline::TrackerChoice's defaults: RAFT-small at scale 0.5, 6
+    // iterations, anchored refinement with drop, KD-tree + F-RANSAC; or VINS-Mono's KLT).
+    pipeline::TrackerChoice choice = o.tracker == "klt" ? pipeline::TrackerChoice::klt() : pipeline::TrackerChoice{};
+    choice.weights = o.weights;
     int rc = 0;
-    examples::RefineOptions{}.with_flow(flow::RaftFlow<raft::RaftSmall>(o.weights, vo), [&](auto flow) {
-      using Rej = frontend::Both<frontend::KdTreeMotionRejector, frontend::FundamentalRansacRejector>;
-      frontend::FeatureTracker<decltype(flow), Rej, frontend::GfttDetector, Camera> t(
-          std::move(flow), Rej{{}, frontend::FundamentalRansacRejector(fp)}, {}, cam, tp);
-      rc = run(t, o, cfg, scen, lap, renderer, cache, per_lap);
-    });
+    pipeline::with_tracker(cfg, cam, choice, [&](auto& t) { rc = run(t, o, cfg, scen, lap, renderer, cache, per_lap); });
     return rc;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "soak: %s\n", e.what());

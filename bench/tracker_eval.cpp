@@ -33,10 +33,10 @@
 #include <string>
 
 #include "../examples/common/cli.hpp"
-#include "roft/camera/calibration_yaml.hpp"
 #include "roft/eval/epipolar.hpp"
 #include "roft/eval/interpolate_pose.hpp"
 #include "roft/frontend.hpp"
+#include "roft/io/calibration.hpp"
 #include "roft/io/euroc.hpp"
 #include "roft/raft/model.hpp"
 
@@ -137,7 +137,7 @@ void section_seq(const Options& o) {
     p.on_warning = [](const std::string&) {};  // cam1's missing images: expected here
     return p;
   }());
-  const Camera cam = camera::read_euroc_sensor_yaml<Camera>(ds.cameras[0].sensor_yaml).camera;
+  const Camera cam = io::read_euroc_sensor_yaml<Camera>(ds.cameras[0].sensor_yaml).camera;
   std::printf("\n### V1_01 cam0, %zu frames, %d threads\n\n", ds.cameras[0].images.size(), omp_get_max_threads());
   std::printf("| tracker | frames | tracks alive per frame | mean track length (frames) | tracks | ms per frame |\n");
   std::printf("|---|---|---|---|---|---|\n");
@@ -163,8 +163,8 @@ void section_stereo(const Options& o) {
   }());
   const auto* c1s = ds.camera("cam1");
   require(c1s != nullptr, ds.root + ": no cam1 for the stereo test");
-  const auto cal0 = camera::read_euroc_sensor_yaml<Camera>(ds.cameras[0].sensor_yaml);
-  const auto cal1 = camera::read_euroc_sensor_yaml<Camera>(c1s->sensor_yaml);
+  const auto cal0 = io::read_euroc_sensor_yaml<Camera>(ds.cameras[0].sensor_yaml);
+  const auto cal1 = io::read_euroc_sensor_yaml<Camera>(c1s->sensor_yaml);
   const Eigen::Isometry3d T_c1_c0 = pose(*cal1.T_b_c).inverse() * pose(*cal0.T_b_c);
   const Eigen::Matrix3d F =
       eval::fundamental(eval::essential(T_c1_c0.rotation(), T_c1_c0.translation()), K_of(cal0.camera), K_of(cal1.camera));
@@ -306,7 +306,7 @@ void section_temporal(const Options& o) {
   }
   const auto ds = io::read_euroc(dir);
   require(!ds.groundtruth.empty(), dir + ": no ground truth");
-  const auto cal = camera::read_euroc_sensor_yaml<Camera>(ds.cameras[0].sensor_yaml);
+  const auto cal = io::read_euroc_sensor_yaml<Camera>(ds.cameras[0].sensor_yaml);
   const Eigen::Isometry3d T_b_c = pose(*cal.T_b_c);
   const int n = std::min<int>(o.frames, static_cast<int>(ds.cameras[0].images.size()));
   std::printf("\n### Temporal epipolar test: MH_01 cam0, first %d frames (moving), consecutive pairs with >= 1 cm "
@@ -342,12 +342,7 @@ int main(int argc, char** argv) {
   const roft::examples::Cli cli("tracker_eval", kUsage);
   Options o;
   std::vector<std::string> pos;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
-      return argv[++i];
-    };
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
     if (s == "--sections") {
       o.sections.clear();
       std::string v = value();
@@ -374,7 +369,7 @@ int main(int argc, char** argv) {
     } else {
       pos.push_back(s);
     }
-  }
+  });
   if (pos.size() > 1) cli.usage_error("expected at most one EuRoC folder, got " + std::to_string(pos.size()) + " arguments");
   o.root = pos.empty() ? std::string(ROFT_DATA_DIR "/euroc") : pos[0];
   if (o.v101.empty()) o.v101 = o.root + "/V1_01_mini";

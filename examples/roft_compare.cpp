@@ -46,16 +46,8 @@ int main(int argc, char** argv) {
   std::string gt_path, out, title;
   std::vector<Estimate> ests;
   int delta = 1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
-      return argv[++i];
-    };
-    if (s == "--help" || s == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (s == "--est") {
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
+    if (s == "--est") {
       const std::string v = value();
       const auto eq = v.find('=');
       if (eq == std::string::npos || eq == 0 || eq + 1 == v.size())
@@ -67,7 +59,7 @@ int main(int argc, char** argv) {
     else if (s.rfind("--", 0) == 0) cli.usage_error("unknown option " + s);
     else if (gt_path.empty()) gt_path = s;
     else cli.usage_error("unexpected argument " + s + " (one ground truth; estimates go with --est)");
-  }
+  });
   if (gt_path.empty()) cli.usage_error("expected the ground truth file");
   if (ests.empty()) cli.usage_error("expected at least one --est LABEL=FILE");
   if (out.empty()) cli.usage_error("expected --out DIR");

@@ -61,16 +61,8 @@ Args parse(int argc, char** argv) {
   using namespace roft::eval;
   Args a;
   std::vector<std::string> pos;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
-      return argv[++i];
-    };
-    if (s == "--help" || s == "-h") {
-      std::cout << kUsage;
-      std::exit(0);
-    } else if (s == "--align") {
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
+    if (s == "--align") {
       const std::string v = value();
       if (v == "se3") a.opt.align.mode = AlignMode::se3;
       else if (v == "sim3") a.opt.align.mode = AlignMode::sim3;
@@ -112,7 +104,7 @@ Args parse(int argc, char** argv) {
     } else {
       pos.push_back(s);
     }
-  }
+  });
   if (pos.size() != 2) cli.usage_error("expected 2 files (GT EST), got " + std::to_string(pos.size()));
   a.gt = pos[0];
   a.est = pos[1];

@@ -45,16 +45,8 @@ const roft::examples::Cli cli("roft_flow", kUsage);
 Args parse(int argc, char** argv) {
   Args a;
   std::vector<std::string> pos;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
-      return argv[++i];
-    };
-    if (s == "--help" || s == "-h") {
-      std::cout << kUsage;
-      std::exit(0);
-    } else if (s == "--weights") {
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
+    if (s == "--weights") {
       a.weights = value();
     } else if (s == "--iters") {
       a.iters = cli.integer(s, value(), 1);
@@ -69,7 +61,7 @@ Args parse(int argc, char** argv) {
     } else {
       pos.push_back(s);
     }
-  }
+  });
   if (pos.size() != 2) cli.usage_error("expected two images, got " + std::to_string(pos.size()) + " arguments");
   a.img1 = pos[0];
   a.img2 = pos[1];

@@ -65,16 +65,8 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   // Overrides, applied after the variant's settings.
   std::vector<std::pair<std::string, std::string>> overrides;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
-      return argv[++i];
-    };
-    if (s == "--help" || s == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (s == "--dataset") in = value();
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
+    if (s == "--dataset") in = value();
     else if (s == "--out") out = value();
     else if (s == "--variant") variant = cli.choice<std::string>(s, value(), {{"jumps", "jumps"}, {"ae", "ae"}, {"dark", "dark"}});
     else if (s == "--seed") seed = static_cast<std::uint64_t>(cli.integer(s, value(), 0));
@@ -82,7 +74,7 @@ int main(int argc, char** argv) {
              s == "--read-noise")
       overrides.emplace_back(s, value());
     else cli.usage_error("unknown argument " + s);
-  }
+  });
   if (in.empty() || out.empty() || variant.empty()) cli.usage_error("--dataset, --out and --variant are required");
   if (variant == "jumps") {
     sched.levels = {1.0, 0.45, 1.0, 2.2};

@@ -51,16 +51,8 @@ const roft::examples::Cli cli("roft_simulate", kUsage);
 
 Args parse(int argc, char** argv) {
   Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
-      return argv[++i];
-    };
-    if (s == "--help" || s == "-h") {
-      std::cout << kUsage;
-      std::exit(0);
-    } else if (s == "--preset") {
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
+    if (s == "--preset") {
       a.preset = value();
       if (a.preset != "normal" && a.preset != "textureless" && a.preset != "lighting" && a.preset != "dark" &&
           a.preset != "aggressive")
@@ -90,7 +82,7 @@ Args parse(int argc, char** argv) {
     } else {
       cli.usage_error("unknown argument " + s);
     }
-  }
+  });
   if (a.preset.empty() == a.scenario.empty()) cli.usage_error("give one of --preset NAME or --scenario FILE");
   if (a.trajectory.empty() == (a.random_seed < 0)) cli.usage_error("give one of --trajectory FILE or --random SEED");
   if (a.out.empty()) cli.usage_error("--out DIR is required");

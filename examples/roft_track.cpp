@@ -25,8 +25,8 @@
 #include "common/progress.hpp"
 #include "common/refine_options.hpp"
 #include "common/warnings.hpp"
-#include "roft/camera/calibration_yaml.hpp"
 #include "roft/frontend.hpp"
+#include "roft/io/calibration.hpp"
 #include "roft/io/euroc.hpp"
 #include "roft/io/safetensors.hpp"
 #include "roft/raft/model.hpp"
@@ -76,16 +76,8 @@ const roft::examples::Cli cli("roft_track", kUsage);
 Args parse(int argc, char** argv) {
   Args a;
   std::vector<std::string> pos;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
-      return argv[++i];
-    };
-    if (s == "--help" || s == "-h") {
-      std::cout << kUsage;
-      std::exit(0);
-    } else if (s == "--flow") {
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
+    if (s == "--flow") {
       a.flow = value();
       if (a.flow != "raft" && a.flow != "klt") cli.usage_error("--flow expects raft or klt, got '" + a.flow + "'");
     } else if (s == "--out") {
@@ -124,7 +116,7 @@ Args parse(int argc, char** argv) {
     } else {
       pos.push_back(s);
     }
-  }
+  });
   if (pos.size() != 1) cli.usage_error("expected one dataset folder, got " + std::to_string(pos.size()) + " arguments");
   a.dataset = pos[0];
   if (a.rejector.empty()) a.rejector = a.flow == "raft" ? "both" : "fransac";
@@ -288,10 +280,10 @@ int main(int argc, char** argv) {
     if (!stream) throw roft::Error(ds.root + ": no camera folder '" + a.camera + "'");
     if (stream->images.empty()) throw roft::Error(ds.root + "/" + a.camera + ": no images");
     namespace cam = roft::camera;
-    if (cam::detect_camera_model(stream->sensor_yaml) == cam::CameraModelKind::PinholeRadtan)
-      with_flow(cam::read_euroc_sensor_yaml<cam::PinholeRadtan<double>>(stream->sensor_yaml).camera, *stream, a);
+    if (roft::io::detect_camera_model(stream->sensor_yaml) == cam::CameraModelKind::PinholeRadtan)
+      with_flow(roft::io::read_euroc_sensor_yaml<cam::PinholeRadtan<double>>(stream->sensor_yaml).camera, *stream, a);
     else
-      with_flow(cam::read_euroc_sensor_yaml<cam::Equidistant<double>>(stream->sensor_yaml).camera, *stream, a);
+      with_flow(roft::io::read_euroc_sensor_yaml<cam::Equidistant<double>>(stream->sensor_yaml).camera, *stream, a);
   } catch (const std::exception& e) {
     std::cerr << "roft_track: " << e.what() << "\n";
     return 1;

@@ -107,6 +107,7 @@
 #include "roft/io/euroc.hpp"
 #include "roft/io/vins_config.hpp"
 #include "roft/pipeline/odometry.hpp"
+#include "roft/pipeline/tracker_choice.hpp"
 #include "roft/raft/model.hpp"
 
 using namespace roft;
@@ -365,16 +366,8 @@ int main(int argc, char** argv) {
   examples::init_logging(argv[0]);
   const examples::Cli cli("roft_vio", kUsage);
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) cli.usage_error(s + " needs a value");
-      return argv[++i];
-    };
-    if (s == "--help" || s == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (s == "--dataset") o.dataset = value();
+  cli.parse(argc, argv, [&](const std::string& s, const auto& value) {
+    if (s == "--dataset") o.dataset = value();
     else if (s == "--config") o.config = value();
     else if (s == "--tracker") o.tracker = cli.choice<std::string>(s, value(), {{"raft", "raft"}, {"klt", "klt"}});
     else if (s == "--out") o.out = value();
@@ -404,7 +397,7 @@ int main(int argc, char** argv) {
     else if (s == "--track") o.track_published = cli.choice<bool>(s, value(), {{"all", false}, {"published", true}});
     else if (s == "--init-frames") o.init_all_frames = cli.choice<bool>(s, value(), {{"window", false}, {"all", true}});
     else cli.usage_error("unknown argument " + s);
-  }
+  });
   o.refine.check(cli, o.tracker == "raft" && o.replay.empty(),
                  o.replay.empty() ? "the refinement is the RAFT tracker's" : "--replay reads recorded tracks");
   if (!o.replay.empty() && o.hold.given())
@@ -431,10 +424,6 @@ int main(int argc, char** argv) {
                 o.config.c_str(), o.tracker.c_str(), refine_label.c_str(),
                 o.tracker != "raft" ? "" : o.rejector == "kdtree" ? ", KD-tree rejector"
                 : o.rejector == "fransac" ? ", F-RANSAC rejector" : ", KD-tree + F-RANSAC rejectors");
-    frontend::TrackerParams tp;
-    tp.max_cnt = cfg.max_cnt;
-    tp.min_dist = cfg.min_dist;
-    tp.hold_contrast_dn = o.hold_contrast_dn;
     Result r;
     if (!o.replay.empty()) {
       ReplayTracker t{examples::read_feature_csv(o.replay)};
@@ -444,33 +433,18 @@ int main(int argc, char** argv) {
         require(image_times.count(t_ns) == 1, o.replay + ": timestamp " + std::to_string(t_ns) + " is not an image of " +
                                                   ds.root + " (a features file of another dataset?)");
       r = run(t, ds, cfg, o);
-    } else if (o.tracker == "klt") {
-      tp.equalize = cfg.equalize;
-      frontend::FundamentalRansacParams fp;
-      fp.threshold_px = cfg.F_threshold;
-      frontend::FeatureTracker<flow::KltFlow, frontend::FundamentalRansacRejector, frontend::GfttDetector, Camera> t(
-          flow::KltFlow{}, frontend::FundamentalRansacRejector(fp), {}, cam, tp);
-      r = run(t, ds, cfg, o);
     } else {
-      tp.equalize = false;  // RAFT is trained on raw images
-      raft::VideoOptions vo;
-      vo.scale = o.scale;
-      vo.iters = o.iters;
-      using Raft = flow::RaftFlow<raft::RaftSmall>;
-      frontend::FundamentalRansacParams fp;
-      fp.threshold_px = cfg.F_threshold;
-      // One tracker type per (flow, rejector) pair, composed at compile time.
-      auto with_flow = [&](auto flow) {
-        auto go = [&](auto rejector) {
-          frontend::FeatureTracker<decltype(flow), decltype(rejector), frontend::GfttDetector, Camera> t(
-              std::move(flow), std::move(rejector), {}, cam, tp);
-          r = run(t, ds, cfg, o);
-        };
-        if (o.rejector == "kdtree") go(frontend::KdTreeMotionRejector{});
-        else if (o.rejector == "fransac") go(frontend::FundamentalRansacRejector(fp));
-        else go(frontend::Both<frontend::KdTreeMotionRejector, frontend::FundamentalRansacRejector>{{}, frontend::FundamentalRansacRejector(fp)});
-      };
-      o.refine.with_flow(Raft(o.weights, vo), with_flow);
+      // One tracker type per (flow, refinement, rejector), composed at compile time.
+      pipeline::TrackerChoice choice;
+      choice.flow = o.tracker == "klt" ? pipeline::TrackerChoice::Flow::klt : pipeline::TrackerChoice::Flow::raft;
+      using Rej = pipeline::TrackerChoice::Rejector;
+      choice.rejector = o.rejector == "kdtree" ? Rej::kdtree : o.rejector == "fransac" ? Rej::fransac : Rej::both;
+      choice.weights = o.weights;
+      choice.video.scale = o.scale;
+      choice.video.iters = o.iters;
+      o.refine.apply(choice);
+      choice.hold_contrast_dn = o.hold_contrast_dn;
+      pipeline::with_tracker(cfg, cam, choice, [&](auto& t) { r = run(t, ds, cfg, o); });
     }
     write_outputs(r, ds, o);
     examples::print_warnings("roft_vio", r.unreadable);

@@ -11,6 +11,7 @@ PKGS=(
   libceres-dev           # Ceres 2.1: sliding-window estimator
   nlohmann-json3-dev     # safetensors headers, configs, JSON output
   libnanoflann-dev       # KD-tree for the motion rejector
+  libyaml-cpp-dev        # YAML: calibrations and VINS configs (io/)
   doctest-dev            # unit tests
   libbenchmark-dev       # Google Benchmark
   python3-torch python3-torchvision python3-numpy python3-pil   # weights_tools (via /usr/bin/python3)

@@ -98,10 +98,10 @@ roft_test(test_io io/test_safetensors.cpp io/test_flo.cpp)
 add_test(NAME io COMMAND test_io)
 
 # --- camera models (include/roft/camera) ---
-roft_test(test_camera camera/test_pinhole_radtan.cpp camera/test_equidistant.cpp camera/test_calibration_yaml.cpp)
+roft_test(test_camera camera/test_pinhole_radtan.cpp camera/test_equidistant.cpp)
 add_test(NAME camera COMMAND test_camera)
-# --- dataset readers (include/roft/io: euroc, uma_vi) ---
-roft_test(test_io_datasets io/test_euroc.cpp io/test_vins_config.cpp)
+# --- dataset and calibration readers (include/roft/io: euroc, vins_config, calibration, uma_vi) ---
+roft_test(test_io_datasets io/test_euroc.cpp io/test_vins_config.cpp io/test_calibration.cpp)
 target_compile_definitions(test_io_datasets PRIVATE ROFT_EXAMPLES_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
 add_test(NAME io.datasets COMMAND test_io_datasets)
 # --- front end (include/roft/flow, include/roft/frontend) ---
@@ -221,7 +221,7 @@ if(TARGET refine_gates)
     "2 frame pairs.*\\| noise-relative gates \\(the default\\) \\| [0-9]+ \\((9[0-9]|100) %\\)")
   roft_cli_error_test(bench.refine_gates.mismatch 1 "V1_01_mini: 40 cam0 images, expected 200 as in"
     "$<TARGET_FILE:refine_gates> '${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/MH_01_10s' '${CMAKE_CURRENT_SOURCE_DIR}/data/euroc/V1_01_mini'")
-  roft_cli_error_test(bench.refine_gates.bad_step 2 "--step must be >= 1"
+  roft_cli_error_test(bench.refine_gates.bad_step 2 "--step expects an integer >= 1, got '0'"
     "$<TARGET_FILE:refine_gates> a b --step 0")
 endif()
 if(TARGET tracker_eval)
@@ -290,7 +290,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/estimator/test_window_consistency.cpp)
   add_test(NAME estimator.consistency COMMAND test_estimator_consistency)
 endif()
 # --- the composition (include/roft/pipeline) ---
-roft_test(test_pipeline pipeline/test_odometry.cpp)
+roft_test(test_pipeline pipeline/test_odometry.cpp pipeline/test_tracker_choice.cpp)
+target_compile_definitions(test_pipeline PRIVATE ROFT_EXAMPLES_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
 add_test(NAME pipeline COMMAND test_pipeline)
 # roft_vio (issue 7) on the bundled real EuRoC MH_01 excerpt, both trackers, and its bad inputs.
 if(TARGET roft_vio)

@@ -2,7 +2,7 @@
 """Every header of include/roft against the module table of CMakeLists.txt (roft_module(...), written to
 BUILD/roft_modules.txt at configure time): a header in include/roft/<m>/ (or the umbrella include/roft/<m>.hpp)
 may include roft headers of <m> and of the modules <m> names only, and the packages it includes
-(Ceres, OpenCV's modules, nlohmann-json, nanoflann, OpenMP, Eigen) must be among <m>'s own libraries.
+(Ceres, OpenCV's modules, nlohmann-json, nanoflann, yaml-cpp, OpenMP, Eigen) must be among <m>'s own libraries.
 
     /usr/bin/python3 tests/check_module_deps.py INCLUDE_DIR MODULES_TXT
 
@@ -18,6 +18,7 @@ PACKAGES = [
     (re.compile(r"opencv2/(core|imgproc|imgcodecs|video|calib3d|features2d|highgui)\b"), "opencv_{0}"),
     (re.compile(r"nlohmann/"), "nlohmann_json::nlohmann_json"),
     (re.compile(r"nanoflann"), "nanoflann::nanoflann"),
+    (re.compile(r"yaml-cpp/"), "yaml-cpp"),
     (re.compile(r"omp\.h$"), "OpenMP::OpenMP_CXX"),
     (re.compile(r"(Eigen|unsupported/Eigen)/"), "Eigen3::Eigen"),
 ]

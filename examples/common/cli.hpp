@@ -54,6 +54,25 @@ class Cli {
     usage_error(opt + " expects " + list + ", got '" + v + "'");
   }
 
+  /// The one argument loop of roft's programs: `--help` / `-h` prints the usage text to stdout and exits
+  /// with status 0; every other argument `arg` goes to on_arg(arg, value), where value() takes the next
+  /// argument as arg's value (a usage error "ARG needs a value" when there is none).
+  template <class OnArg>
+  void parse(int argc, char** argv, OnArg&& on_arg) const {
+    for (int i = 1; i < argc; ++i) {
+      const std::string arg = argv[i];
+      if (arg == "--help" || arg == "-h") {
+        std::cout << usage_;
+        std::exit(0);
+      }
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) usage_error(arg + " needs a value");
+        return argv[++i];
+      };
+      on_arg(arg, value);
+    }
+  }
+
   bool onoff(const std::string& opt, const std::string& v) const {
     if (v == "on") return true;
     if (v == "off") return false;

@@ -10,6 +10,7 @@
 #include "cli.hpp"
 #include "roft/flow/anchored_refinement.hpp"
 #include "roft/flow/photometric_refinement.hpp"
+#include "roft/pipeline/tracker_choice.hpp"
 
 /// The usage lines of RefineOptions' options, a string literal (to be concatenated into a usage text).
 #define ROFT_REFINE_USAGE \
@@ -199,13 +200,22 @@ struct RefineOptions {
     return l;
   }
 
-  /// Calls f with `base` wrapped as the mode asks: AnchoredFlow<Base>, RefinedFlow<Base> or Base itself
-  /// (one instantiation of f per wrapper, composed at compile time).
+  /// The mode as pipeline::Refinement.
+  pipeline::Refinement refinement() const {
+    using R = pipeline::Refinement;
+    return mode == "on" ? R::on : mode == "drop" ? R::drop : mode == "anchor" ? R::anchor : mode == "anchor-drop" ? R::anchor_drop : R::off;
+  }
+  /// Sets the choice's refinement from these options.
+  void apply(pipeline::TrackerChoice& c) const {
+    c.refine = refinement();
+    c.refine_params = refine_params();
+    c.anchor_params = anchor_params();
+  }
+  /// Calls f with `base` wrapped as the mode asks (pipeline::with_refinement): AnchoredFlow<Base>,
+  /// RefinedFlow<Base> or Base itself (one instantiation of f per wrapper, composed at compile time).
   template <class Base, class F>
   void with_flow(Base base, F&& f) const {
-    if (anchored()) f(flow::AnchoredFlow<Base>(std::move(base), refine_params(), anchor_params()));
-    else if (refines()) f(flow::RefinedFlow<Base>(std::move(base), refine_params()));
-    else f(std::move(base));
+    pipeline::with_refinement(std::move(base), refinement(), refine_params(), anchor_params(), std::forward<F>(f));
   }
 };
 

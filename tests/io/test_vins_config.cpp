@@ -5,7 +5,7 @@
 #include <fstream>
 #include <regex>
 
-#include "roft/camera/calibration_yaml.hpp"
+#include "roft/io/calibration.hpp"
 #include "roft/io/vins_config.hpp"
 #include "../test_support.hpp"
 
@@ -36,7 +36,7 @@ TEST_CASE("the committed EuRoC config: camera and extrinsic as EuRoC's sensor.ya
   const VinsConfig c = read_vins_config(kConfigDir + "/euroc_mono_imu.yaml");
   CHECK(c.camera_kind == camera::CameraModelKind::PinholeRadtan);
   const auto cam = c.camera<camera::PinholeRadtan<double>>();
-  const auto ref = camera::read_euroc_sensor_yaml<camera::PinholeRadtan<double>>(
+  const auto ref = io::read_euroc_sensor_yaml<camera::PinholeRadtan<double>>(
       kData + "/euroc/V1_01_mini/mav0/cam0/sensor.yaml");
   CHECK((cam.params() - ref.camera.params()).cwiseAbs().maxCoeff() < 1e-9);
   CHECK((c.T_b_c - *ref.T_b_c).cwiseAbs().maxCoeff() < 1e-12);
@@ -101,6 +101,9 @@ TEST_CASE("bad configs are refused with the file, the field and the line") {
       {"iterations 0", replace(euroc, R"(max_num_iterations: 8)", "max_num_iterations: 0"), "expected an integer in [1, 1000]"},
       {"width mismatch (VINS-Fusion)", replace(uma, R"(image_width: 752)", "image_width: 640"), "image_width' is 640, but the camera", true},
       {"missing camera file", replace(uma, R"(cam0_calib: "umavi_cam2_pinhole.yaml")", "cam0_calib: \"nope.yaml\""), "names 'nope.yaml', but ", true},
+      {"camera file name too long (the system refuses to look it up)",
+       replace(uma, R"(cam0_calib: "umavi_cam2_pinhole.yaml")", "cam0_calib: \"" + std::string(300, 'a') + ".yaml\""),
+       "cannot be looked up: File name too long", true},
       {"no camera at all", replace(uma, R"(cam0_calib: "umavi_cam2_pinhole.yaml"\n)", ""), "neither 'model_type'", true, false},
       {"no extrinsic", replace(euroc, R"(body_T_cam0:[^\]]*\])", ""), "extrinsicRotation", false, false},
       {"non-rigid extrinsic", replace(euroc, R"(0.0148655429818, -0.999880929698)", "0.5, -0.999880929698"), "body_T_cam0"},

@@ -6,8 +6,8 @@
 
 #include <vector>
 
-#include "roft/camera/calibration_yaml.hpp"
 #include "roft/camera/pinhole_radtan.hpp"
+#include "roft/io/calibration.hpp"
 #include "roft/sim/trajectory.hpp"
 #include "sim_test_support.hpp"
 
@@ -16,8 +16,8 @@ namespace roft::test::sim {
 using Camera = roft::camera::PinholeRadtan<double>;
 
 /// EuRoC cam0 (752x480, radtan) and its T_b_c from the committed sensor.yaml.
-inline roft::camera::CameraCalibration<Camera> euroc_cam0() {
-  return roft::camera::read_euroc_sensor_yaml<Camera>(euroc_cam0_yaml());
+inline roft::io::CameraCalibration<Camera> euroc_cam0() {
+  return roft::io::read_euroc_sensor_yaml<Camera>(euroc_cam0_yaml());
 }
 
 /// The base orientation of roft::sim random trajectories: body x up, body z (cam0's axis) along +x.

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "render_fixture.hpp"
-#include "roft/camera/calibration_yaml.hpp"
+#include "roft/io/calibration.hpp"
 #include "roft/io/euroc.hpp"
 #include "roft/sim/scenario.hpp"
 #include "roft/sim/sequence.hpp"
@@ -171,7 +171,7 @@ TEST_SUITE("sim") {
     CHECK(same);
     // Calibration: the camera and T_b_c read back are EuRoC cam0's.
     REQUIRE(!ds.cameras[0].sensor_yaml.empty());
-    const auto cal = camera::read_euroc_sensor_yaml<camera::PinholeRadtan<double>>(ds.cameras[0].sensor_yaml);
+    const auto cal = io::read_euroc_sensor_yaml<camera::PinholeRadtan<double>>(ds.cameras[0].sensor_yaml);
     const auto ref = euroc_cam0_calibration();
     CHECK(cal.camera.params() == ref.camera.params());
     CHECK(cal.camera.width() == 752);

@@ -12,7 +12,7 @@
 //   * models are templated on the scalar (double, float, ceres::Jet) and `cast<T>()` rebinds one.
 //
 // The tracker and the estimator take the model as a template parameter; programs choose one at
-// run time with CameraModelKind (see calibration_yaml.hpp: detect_camera_model).
+// run time with CameraModelKind (see io/calibration.hpp: detect_camera_model).
 #pragma once
 
 #include <Eigen/Core>

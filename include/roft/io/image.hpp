@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <string>
+#include <system_error>
 
 #include "roft/core/error.hpp"
 #include "roft/core/tensor.hpp"
@@ -60,7 +61,8 @@ inline Tensor resize_area(const Tensor& t, int h, int w) {
 /// Reads an image file as 8-bit grayscale (`gray`) or colour (RGB); throws roft::Error naming the
 /// file if it is missing or cannot be decoded.
 inline Tensor read_image(const std::string& path, bool gray = false) {
-  require(std::filesystem::exists(path), path + ": no such image file");
+  std::error_code ec;  // exists() would throw on a name the system refuses (too long, ...)
+  if (!std::filesystem::exists(path, ec)) throw Error(path + (ec ? ": cannot look up the image file: " + ec.message() : ": no such image file"));
   cv::Mat m = cv::imread(path, gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED);
   require(!m.empty(), path + ": cannot decode image (not a PNG/JPEG/... file OpenCV can read)");
   if (m.depth() != CV_8U) {

@@ -17,10 +17,10 @@
 #include <optional>
 #include <string>
 
-#include "roft/camera/calibration_yaml.hpp"
 #include "roft/camera/equidistant.hpp"
 #include "roft/camera/pinhole_radtan.hpp"
 #include "roft/core/error.hpp"
+#include "roft/io/calibration.hpp"
 #include "roft/io/vins_config.hpp"
 
 namespace roft::io {
@@ -56,8 +56,8 @@ struct UmaViProfile {
 /// rigid), acc_n, gyr_n, acc_w, gyr_w (> 0), g_norm (> 0), td. Throws roft::Error naming the file
 /// and field otherwise.
 inline UmaViProfile read_uma_vi_profile(const std::string& vins_config_path) {
-  using camera::yaml::Document;
-  using camera::yaml::Node;
+  using internal::yaml::Document;
+  using internal::yaml::Node;
   // The VINS config reader does the checking (camera, body_T_cam0, noise, ranges); the profile
   // adds that td is required, that the camera is a pinhole, and records which optional fields
   // the file states.
@@ -89,9 +89,9 @@ inline UmaViProfile read_uma_vi_profile(const std::string& vins_config_path) {
 
 /// UMA-VI's Bumblebee stereo camera `side` ("LEFT" or "RIGHT") from its AirVO calibration
 /// (1024x768, equidistant; no extrinsics to the IMU in that file).
-inline camera::CameraCalibration<camera::Equidistant<double>> read_uma_vi_bumblebee(const std::string& airvo_path,
+inline CameraCalibration<camera::Equidistant<double>> read_uma_vi_bumblebee(const std::string& airvo_path,
                                                                                   const std::string& side = "LEFT") {
-  return camera::read_airvo_stereo_yaml<camera::Equidistant<double>>(airvo_path, side);
+  return read_airvo_stereo_yaml<camera::Equidistant<double>>(airvo_path, side);
 }
 
 }  // namespace roft::io

@@ -15,16 +15,17 @@
 //               not supported and is an error).
 //   front end   max_cnt (150), min_dist (30), F_threshold (1), equalize (1), flow_back (0), freq (10).
 // Every value is range-checked; errors name the file, the field and its line.
-// Note: like io/uma_vi.hpp, this io/ header builds on camera/ (a config holds a camera model).
+// The camera is read by io/calibration.hpp (the models are camera/'s).
 #pragma once
 
 #include <Eigen/Core>
 
 #include <filesystem>
 #include <string>
+#include <system_error>
 
-#include "roft/camera/calibration_yaml.hpp"
 #include "roft/core/error.hpp"
+#include "roft/io/calibration.hpp"
 
 namespace roft::io {
 
@@ -56,14 +57,14 @@ struct VinsConfig {
   /// The camera, as the compile-time model Camera (throws if the file holds the other model).
   template <class Camera>
   Camera camera() const {
-    return camera::read_vins_camera_yaml<Camera>(camera_path).camera;
+    return read_vins_camera_yaml<Camera>(camera_path).camera;
   }
 };
 
 /// Reads a VINS-Mono or VINS-Fusion config (see the header comment).
 inline VinsConfig read_vins_config(const std::string& path) {
-  using camera::yaml::Document;
-  using camera::yaml::Node;
+  using internal::yaml::Document;
+  using internal::yaml::Node;
   const Document doc = Document::read(path);
   const Node& root = doc.root();
   VinsConfig c;
@@ -75,12 +76,14 @@ inline VinsConfig read_vins_config(const std::string& path) {
   } else if (const Node* calib = doc.find(root, "cam0_calib")) {
     std::filesystem::path p = doc.get_string(*calib);
     if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
-    if (!std::filesystem::exists(p)) doc.fail(*calib, "names '" + calib->value + "', but " + p.string() + " does not exist");
+    std::error_code ec;  // exists() throws on a name the system refuses (too long, ...): a message instead
+    if (!std::filesystem::exists(p, ec))
+      doc.fail(*calib, "names '" + calib->value + "', but " + p.string() + (ec ? " cannot be looked up: " + ec.message() : " does not exist"));
     c.camera_path = p.string();
   } else {
     doc.fail(root, "has neither 'model_type' (VINS-Mono: the camera inline) nor 'cam0_calib' (VINS-Fusion: a camera file)");
   }
-  c.camera_kind = camera::detect_camera_model(c.camera_path);
+  c.camera_kind = detect_camera_model(c.camera_path);
   if (c.camera_kind == camera::CameraModelKind::PinholeRadtan) {
     const auto cam = c.camera<camera::PinholeRadtan<double>>();
     c.image_width = cam.width(), c.image_height = cam.height();
@@ -124,8 +127,8 @@ inline VinsConfig read_vins_config(const std::string& path) {
     if (const Node* n = doc.find(root, key)) {
       out = doc.get_double(*n);
       if (!(out >= lo && out <= hi))
-        doc.fail(*n, "is " + n->value + ", expected a value in [" + camera::yaml::detail::fmt_num(lo) + ", " +
-                         camera::yaml::detail::fmt_num(hi) + "]");
+        doc.fail(*n, "is " + n->value + ", expected a value in [" + internal::yaml::fmt_num(lo) + ", " +
+                         internal::yaml::fmt_num(hi) + "]");
     }
   };
   const auto optional_int = [&](const char* key, int& out, int lo, int hi) {

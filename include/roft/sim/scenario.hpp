@@ -44,9 +44,9 @@
 #include <sstream>
 #include <string>
 
-#include "roft/camera/calibration_yaml.hpp"
 #include "roft/camera/pinhole_radtan.hpp"
 #include "roft/core/error.hpp"
+#include "roft/io/calibration.hpp"
 #include "roft/io/uma_vi.hpp"
 #include "roft/sim/imu_synthesizer.hpp"
 #include "roft/sim/lighting.hpp"
@@ -64,7 +64,7 @@ struct Scenario {
   std::string sensor_yaml;   ///< EuRoC camN/sensor.yaml to use ("" = EuRoC cam0 built in), absolute
   std::string uma_vi_config; ///< or a UMA-VI VINS-Fusion config (camera, extrinsics, td, IMU), absolute
   /// The camera read from sensor_yaml or uma_vi_config (empty: EuRoC cam0 built in).
-  std::optional<camera::CameraCalibration<camera::PinholeRadtan<double>>> calibration;
+  std::optional<io::CameraCalibration<camera::PinholeRadtan<double>>> calibration;
   ImuSynthParams imu;
   double time_scale = 1.0;
   FitParams fit;
@@ -183,12 +183,12 @@ inline Scenario parse_scenario(const nlohmann::json& doc, const std::string& fil
     if (!sc.sensor_yaml.empty() && !sc.uma_vi_config.empty())
       c.fail("camera", "give at most one of sensor_yaml and uma_vi_config");
     if (!sc.sensor_yaml.empty()) {
-      sc.calibration = camera::read_euroc_sensor_yaml<camera::PinholeRadtan<double>>(sc.sensor_yaml);
+      sc.calibration = io::read_euroc_sensor_yaml<camera::PinholeRadtan<double>>(sc.sensor_yaml);
       if (!sc.calibration->T_b_c) c.fail("camera.sensor_yaml", sc.sensor_yaml + " has no T_BS");
     }
     if (!sc.uma_vi_config.empty()) {
       const io::UmaViProfile u = io::read_uma_vi_profile(sc.uma_vi_config);
-      sc.calibration = camera::CameraCalibration<camera::PinholeRadtan<double>>{u.camera, u.T_b_c, std::nullopt, u.td,
+      sc.calibration = io::CameraCalibration<camera::PinholeRadtan<double>>{u.camera, u.T_b_c, std::nullopt, u.td,
                                                                                  u.config_path};
       sc.td_s = u.td;
       sc.imu.noise.acc_n = u.acc_n, sc.imu.noise.gyr_n = u.gyr_n, sc.imu.noise.acc_w = u.acc_w,

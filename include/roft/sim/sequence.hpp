@@ -23,9 +23,9 @@
 #include <functional>
 #include <string>
 
-#include "roft/camera/calibration_yaml.hpp"
 #include "roft/camera/pinhole_radtan.hpp"
 #include "roft/core/error.hpp"
+#include "roft/io/calibration.hpp"
 #include "roft/sim/asl_writer.hpp"
 #include "roft/sim/imu_synthesizer.hpp"
 #include "roft/sim/renderer.hpp"
@@ -37,7 +37,7 @@ namespace roft::sim {
 
 /// EuRoC MAV cam0 (MT9M034, 752x480, radial-tangential) with its T_BS (camera in the body/IMU
 /// frame), as in the dataset's mav0/cam0/sensor.yaml.
-inline camera::CameraCalibration<camera::PinholeRadtan<double>> euroc_cam0_calibration() {
+inline io::CameraCalibration<camera::PinholeRadtan<double>> euroc_cam0_calibration() {
   Eigen::Matrix4d T;
   T << 0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975, 0.999557249008, 0.0149672133247,
       0.025715529948, -0.064676986768, -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949, 0, 0, 0, 1;
@@ -47,7 +47,7 @@ inline camera::CameraCalibration<camera::PinholeRadtan<double>> euroc_cam0_calib
 }
 
 /// The scenario's camera: its sensor_yaml or uma_vi_config, else EuRoC cam0 (always with T_b_c).
-inline camera::CameraCalibration<camera::PinholeRadtan<double>> scenario_calibration(const Scenario& s) {
+inline io::CameraCalibration<camera::PinholeRadtan<double>> scenario_calibration(const Scenario& s) {
   auto c = s.calibration ? *s.calibration : euroc_cam0_calibration();
   require(c.T_b_c.has_value(), c.source + ": no T_BS (the camera's pose in the body frame)");
   return c;
@@ -78,7 +78,7 @@ struct SequenceReport {
 inline SequenceReport generate_sequence(const Scenario& scenario, const Trajectory& trajectory,
                                         const SequenceOptions& opt, const std::string& out_dir) {
   using Camera = camera::PinholeRadtan<double>;
-  const camera::CameraCalibration<Camera> calib = scenario_calibration(scenario);
+  const io::CameraCalibration<Camera> calib = scenario_calibration(scenario);
   const Eigen::Isometry3d T_b_c(*calib.T_b_c);
   const Trajectory traj = trajectory.time_scaled(scenario.time_scale);
   const double t_a = opt.start_s;
