@@ -10,13 +10,14 @@
 // SEQUENCE_DIR is an EuRoC/ASL folder with ground truth (the bundled tests/data/euroc/MH_01_10s:
 // 10 s of hand-held excitation; the 30 s MH_01 window of docs/estimator.md adds 15 s standing still).
 // Runs FeatureTracker (KLT + CLAHE + F-RANSAC by default, VINS-Mono's front end; or RAFT-small at
-// scale 0.5, 6 iterations, KD-tree rejector) into SlidingWindow<10>, then reports:
+// scale 0.5, 6 iterations, KD-tree rejector: the paper's; pipeline::with_tracker) into SlidingWindow<10>
+// through pipeline::Odometry (every frame published, no rate control), then reports:
 //   initialization: when, and the events before it;
 //   ATE: RMSE of positions after SE3 Umeyama alignment (evo's `evo_ape tum GT EST -a`), and the
 //        Sim3 scale (`-as`) as a check of the metric scale;
 //   gravity: the angle between the estimated and true gravity directions in the body frame;
 //   standstill: the spread of the estimated positions over the last 10 s (camera standing still);
-//   solve time per frame (mean / max).
+//   the estimator update per frame (add_frame: triangulation, solve, marginalization; mean / max).
 // Ground truth: groundtruth.tum beside mav0, or mav0/state_groundtruth_estimate0.
 #include <omp.h>
 
@@ -40,6 +41,7 @@
 #include "roft/io/calibration.hpp"
 #include "roft/io/euroc.hpp"
 #include "roft/io/vins_config.hpp"
+#include "roft/pipeline/odometry.hpp"
 #include "roft/pipeline/tracker_choice.hpp"
 #include "roft/raft/model.hpp"
 
@@ -71,26 +73,35 @@ Run run(Tracker& tracker, const io::EurocDataset& ds, const io::VinsConfig& cfg,
   params.features.reanchor = opt.reanchor;
   params.init_all_frames = opt.init_all_frames;
   estimator::SlidingWindow<10> sw(params);
+  // Every frame to the estimator (publish_hz 0: no rate control, 20 Hz), as before the driver was
+  // pipeline::Odometry; the stream in timestamp order (an IMU sample before an image of the same time).
+  pipeline::Odometry odometry(tracker, sw, pipeline::OdometryParams{/*publish_hz=*/0.0});
   Run r;
   std::size_t imu_next = 0;
   const auto& images = ds.cameras[0].images;
   const int n = std::min<int>(frames, static_cast<int>(images.size()));
   examples::ProgressBar bar("tracking + estimation", n);
+  auto take = [&] {
+    for (auto& s : odometry.take_states()) r.states.push_back(s);
+    for (const auto& rec : odometry.take_records()) {
+      r.track_ms += rec.track_ms;
+      if (rec.estimated) r.solve_ms.push_back(rec.estimate_ms);
+    }
+  };
   for (int k = 0; k < n; ++k) {
     const auto& e = images[static_cast<std::size_t>(k)];
-    // IMU up to (and one past) the frame time, so the estimator can interpolate at it.
-    while (imu_next < ds.imu.size() && ds.imu[imu_next].t_ns <= e.t_ns + 10'000'000) sw.add_imu(ds.imu[imu_next++]);
+    while (imu_next < ds.imu.size() && ds.imu[imu_next].t_ns <= e.t_ns) odometry.add_imu(ds.imu[imu_next++]);
     const cv::Mat img = cv::imread(e.path, cv::IMREAD_GRAYSCALE);
     require(!img.empty(), e.path + ": cannot read image");
-    const auto t0 = std::chrono::steady_clock::now();
-    const frontend::FeatureFrame f = tracker.track(e.t_ns, img);
-    r.track_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (auto s = sw.add_frame(f)) {
-      r.states.push_back(*s);
-      r.solve_ms.push_back(sw.last_solve().solve_ms + sw.last_solve().marginalization_ms);
-    }
+    odometry.add_image(e.t_ns, img);
+    take();
     bar.tick(k + 1);
   }
+  // The IMU past the last image, so that its frame is processed (the estimator interpolates at it).
+  const std::int64_t t_last = images[static_cast<std::size_t>(n - 1)].t_ns;
+  while (imu_next < ds.imu.size() && ds.imu[imu_next].t_ns <= t_last + 10'000'000) odometry.add_imu(ds.imu[imu_next++]);
+  odometry.finish();
+  take();
   r.events = sw.events();
   r.track_ms /= n;
   return r;
@@ -178,7 +189,7 @@ int main(int argc, char** argv) {
     double sum_ms = 0, max_ms = 0;
     for (double t : r.solve_ms) sum_ms += t, max_ms = std::max(max_ms, t);
     std::printf("%s tracker, %s: %zu states (first at %.2f s), ATE (SE3) %.4f m over %d poses, Sim3 scale %.4f, "
-                "gravity error max %.2f deg, standstill spread (last 10 s) %.4f m, solve %.1f ms mean / %.1f max, "
+                "gravity error max %.2f deg, standstill spread (last 10 s) %.4f m, estimator update %.1f ms mean / %.1f max, "
                 "tracking %.1f ms per frame\n",
                 flow.c_str(), dir.c_str(), r.states.size(),
                 1e-9 * double(r.states.front().t_ns - ds.cameras[0].images[0].t_ns), std::sqrt(sq / m), m, scale,
