@@ -13,7 +13,7 @@
 // scale 0.5, 6 iterations, KD-tree rejector: the paper's; pipeline::with_tracker) into SlidingWindow<10>
 // through pipeline::Odometry (every frame published, no rate control), then reports:
 //   initialization: when, and the events before it;
-//   ATE: RMSE of positions after SE3 Umeyama alignment (evo's `evo_ape tum GT EST -a`), and the
+//   ATE: RMSE of positions after SE3 Umeyama alignment (eval::umeyama, evo's `evo_ape tum GT EST -a`), and the
 //        Sim3 scale (`-as`) as a check of the metric scale;
 //   gravity: the angle between the estimated and true gravity directions in the body frame;
 //   standstill: the spread of the estimated positions over the last 10 s (camera standing still);
@@ -36,6 +36,7 @@
 #include "../examples/common/progress.hpp"
 #include "roft/estimator/params_from_config.hpp"
 #include "roft/estimator/sliding_window.hpp"
+#include "roft/eval/alignment.hpp"
 #include "roft/eval/interpolate_pose.hpp"
 #include "roft/frontend.hpp"
 #include "roft/io/calibration.hpp"
@@ -168,14 +169,11 @@ int main(int argc, char** argv) {
       g_err_max = std::max(g_err_max, std::acos(std::clamp(g_est.dot(g_ref), -1.0, 1.0)) * 180 / M_PI);
     }
     const int m = static_cast<int>(est.size());
-    // Dynamic-size matrices: GCC 12 warns (falsely, -Warray-bounds) inside Eigen's fixed-3 umeyama.
-    Eigen::MatrixXd E(3, m), G(3, m);
-    for (int i = 0; i < m; ++i) E.col(i) = est[i], G.col(i) = ref[i];
-    const Eigen::MatrixXd T_se3 = Eigen::umeyama(E, G, false), T_sim3 = Eigen::umeyama(E, G, true);
-    const Eigen::MatrixXd A = (T_se3.topLeftCorner(3, 3) * E).colwise() + T_se3.topRightCorner(3, 1).col(0);
-    const double sq = (A - G).squaredNorm();
-    const double det = Eigen::Matrix3d(T_sim3.topLeftCorner(3, 3)).determinant();
-    const double scale = det > 0 ? std::cbrt(det) : 0;
+    // evo's alignment (eval::umeyama): SE3 for the ATE, Sim3 for the scale.
+    const eval::Sim3 T_se3 = eval::umeyama(est, ref, false), T_sim3 = eval::umeyama(est, ref, true);
+    double sq = 0;
+    for (int i = 0; i < m; ++i) sq += (T_se3 * est[static_cast<std::size_t>(i)] - ref[static_cast<std::size_t>(i)]).squaredNorm();
+    const double scale = T_sim3.s;
     // Standstill: the last 10 s of the sequence.
     const std::int64_t t_end = r.states.back().t_ns;
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
