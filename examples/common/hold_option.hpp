@@ -5,6 +5,7 @@
 #include <string>
 
 #include "cli.hpp"
+#include "roft/pipeline/tracker_choice.hpp"
 
 namespace roft::examples {
 
@@ -19,9 +20,11 @@ struct HoldOption {
     return true;
   }
   bool given() const { return dn >= 0; }
-  /// The tracker's value: as given, else 2 DN with RAFT (docs/frontend.md section 10) and 0 (every
-  /// frame tracked, VINS-Mono) with KLT.
-  double resolve(bool raft) const { return given() ? dn : raft ? 2.0 : 0.0; }
+  /// The tracker's value: as given, else pipeline::default_hold_contrast_dn (2 DN with RAFT, 0 with KLT).
+  double resolve(bool raft) const {
+    using Flow = pipeline::TrackerChoice::Flow;
+    return given() ? dn : pipeline::default_hold_contrast_dn(raft ? Flow::raft : Flow::klt);
+  }
 };
 
 }  // namespace roft::examples

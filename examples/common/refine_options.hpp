@@ -138,12 +138,11 @@ struct RefineOptions {
       cli.usage_error(first_anchored + " has no effect with --refine " + mode + " (it is the anchor modes')");
   }
 
-  bool refines() const { return mode != "off"; }
-  bool anchored() const { return mode == "anchor" || mode == "anchor-drop"; }
+  bool refines() const { return pipeline::refines(refinement()); }
+  bool anchored() const { return pipeline::anchored(refinement()); }
 
   flow::RefineParams refine_params() const {
-    flow::RefineParams rp;
-    rp.drop_untrusted = mode == "drop" || mode == "anchor-drop";
+    flow::RefineParams rp;  // drop_untrusted: set from the mode by pipeline::with_refinement
     rp.smooth_sigma_px = smooth_px;
     rp.estimate_noise = noise;
     rp.half_window = half_window;

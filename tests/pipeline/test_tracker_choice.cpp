@@ -5,14 +5,13 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include <algorithm>
-#include <filesystem>
 #include <string>
 #include <type_traits>
 #include <vector>
 
 #include "../test_support.hpp"
 #include "roft/camera/pinhole_radtan.hpp"
+#include "roft/io/euroc.hpp"
 #include "roft/io/vins_config.hpp"
 #include "roft/pipeline/tracker_choice.hpp"
 
@@ -27,14 +26,11 @@ io::VinsConfig config() { return io::read_vins_config(ROFT_EXAMPLES_CONFIG_DIR "
 
 /// The first `n` images of the bundled V1_01 excerpt, grey.
 std::vector<std::pair<std::int64_t, cv::Mat>> frames(int n) {
-  std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(ROFT_TEST_DATA_DIR "/euroc/V1_01_mini/mav0/cam0/data"))
-    files.push_back(e.path());
-  std::sort(files.begin(), files.end());
+  const io::EurocDataset ds = io::read_euroc(ROFT_TEST_DATA_DIR "/euroc/V1_01_mini");
   std::vector<std::pair<std::int64_t, cv::Mat>> out;
   for (int i = 0; i < n; ++i) {
-    const auto& f = files.at(static_cast<std::size_t>(i));
-    out.emplace_back(std::stoll(f.stem().string()), cv::imread(f.string(), cv::IMREAD_GRAYSCALE));
+    const auto& e = ds.cameras.at(0).images.at(static_cast<std::size_t>(i));
+    out.emplace_back(e.t_ns, cv::imread(e.path, cv::IMREAD_GRAYSCALE));
     REQUIRE(!out.back().second.empty());
   }
   return out;

@@ -81,6 +81,10 @@ struct TrackerChoice {
   }
 };
 
+/// The hold threshold when none is given, DN: 2 for RAFT (docs/frontend.md section 10), 0 (every frame
+/// tracked, VINS-Mono) for KLT.
+inline double default_hold_contrast_dn(TrackerChoice::Flow flow) { return flow == TrackerChoice::Flow::raft ? 2.0 : 0.0; }
+
 /// The tracker's parameters from the config and the choice (see the file comment).
 inline frontend::TrackerParams tracker_params(const io::VinsConfig& cfg, const TrackerChoice& c) {
   frontend::TrackerParams tp;
@@ -88,7 +92,7 @@ inline frontend::TrackerParams tracker_params(const io::VinsConfig& cfg, const T
   tp.min_dist = cfg.min_dist;
   const bool raft = c.flow == TrackerChoice::Flow::raft;
   tp.equalize = raft ? false : cfg.equalize;
-  tp.hold_contrast_dn = c.hold_contrast_dn ? *c.hold_contrast_dn : raft ? 2.0 : 0.0;
+  tp.hold_contrast_dn = c.hold_contrast_dn.value_or(default_hold_contrast_dn(c.flow));
   return tp;
 }
 

@@ -174,10 +174,9 @@ class TreeBuilder final : public YAML::EventHandler {
   void OnAlias(const YAML::Mark& mark, YAML::anchor_t anchor) override {
     const auto it = anchors_.find(anchor);
     if (it == anchors_.end()) fail_at(origin_, mark.line + 1, "an alias of an anchor not yet complete (a node containing itself)");
-    count(it->second.size, mark);
+    count(it->second.size, mark);  // the copy's nodes, its root included
     Node n = it->second.node;
-    const Node place = start(mark);
-    rename(n, place.name);
+    rename(n, name_here());
     finish(std::move(n), YAML::NullAnchor);
   }
   void OnScalar(const YAML::Mark& mark, const std::string& tag, YAML::anchor_t anchor, const std::string& value) override {
@@ -212,16 +211,21 @@ class TreeBuilder final : public YAML::EventHandler {
     std::size_t size = 0;  ///< nodes in it
   };
 
-  /// A new node at `mark`, named for where it goes (a map's key gets no name).
+  static std::string field_name(const std::string& map, const std::string& key) { return map.empty() ? key : map + "." + key; }
+  static std::string item_name(const std::string& seq, std::size_t i) { return seq + "[" + std::to_string(i) + "]"; }
+  /// The name of the node that comes next: a map's value, a sequence's item, the root; empty for a key.
+  std::string name_here() const {
+    if (stack_.empty()) return "";
+    const Open& p = stack_.back();
+    if (p.node.is_sequence()) return item_name(p.node.name, p.node.items.size());
+    return p.has_key ? field_name(p.node.name, p.key) : "";
+  }
+  /// A new node at `mark`, named for where it goes.
   Node start(const YAML::Mark& mark) {
     count(1, mark);
     Node n;
     n.line = mark.line + 1;
-    if (!stack_.empty()) {
-      const Open& p = stack_.back();
-      if (p.node.is_map() && p.has_key) n.name = p.node.name.empty() ? p.key : p.node.name + "." + p.key;
-      else if (p.node.is_sequence()) n.name = p.node.name + "[" + std::to_string(p.node.items.size()) + "]";
-    }
+    n.name = name_here();
     return n;
   }
   void open(const YAML::Mark& mark, const std::string& tag, YAML::anchor_t anchor, Node::Kind kind) {
@@ -277,8 +281,8 @@ class TreeBuilder final : public YAML::EventHandler {
   }
   static void rename(Node& n, const std::string& name) {
     n.name = name;
-    for (std::size_t i = 0; i < n.items.size(); ++i) rename(n.items[i], name + "[" + std::to_string(i) + "]");
-    for (auto& f : n.fields) rename(f.value, name.empty() ? f.key : name + "." + f.key);
+    for (std::size_t i = 0; i < n.items.size(); ++i) rename(n.items[i], item_name(name, i));
+    for (auto& f : n.fields) rename(f.value, field_name(name, f.key));
   }
 
   std::string_view text_;
